@@ -1,0 +1,92 @@
+"""Two basic contacts: the C-edge curve ``L_ij`` (eq. 4) and its tangent (Prop. 7).
+
+The C-edge is the intersection of two C-faces. Its tangent at a configuration is
+``n'_i x n'_j`` (both C-face gradients are orthogonal to it), with the sense whose dot product
+with ``p2 - p1`` is positive (``conventions.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .contact import ContactGeometry, face_line
+from .errors import IllPosedError
+from .problem import ContactSpec, Problem
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class CEdgeSection:
+    """The C-edge curve ``L_ij`` at one orientation ``phi``.
+
+    ``kind`` is ``"point"`` (the generic case: ``point`` is ``(x, y, q)`` from eq. 4),
+    ``"line"`` (parallel or antiparallel normals with coincident ruling lines: every point
+    ``point + s * direction`` is on both C-faces) or ``"empty"`` (parallel, distinct lines).
+    """
+
+    kind: str
+    point: Array | None
+    direction: Array | None
+
+
+def c_edge_section(problem: Problem, ci: ContactSpec, cj: ContactSpec, phi: float,
+                   tol: float | None = None) -> CEdgeSection:
+    """Section of ``L_ij`` at orientation ``phi`` (eq. 4, with the parallel case).
+
+    For ``sin(psi_j - psi_i) != 0`` the ruling lines meet in one point
+    ``x = (D_i sin psi_j - D_j sin psi_i) / sin(psi_j - psi_i)``,
+    ``y = -(D_i cos psi_j - D_j cos psi_i) / sin(psi_j - psi_i)``, ``q = rho phi``.
+    Otherwise they coincide when ``D_i = D_j`` (parallel normals) or ``D_i = -D_j`` (antiparallel).
+    """
+    tol = problem.tol if tol is None else tol
+    ni, Di = face_line(problem.mobile, problem.fixed[ci.fixed], ci.type, ci.mobile_index, ci.fixed_index, phi)
+    nj, Dj = face_line(problem.mobile, problem.fixed[cj.fixed], cj.type, cj.mobile_index, cj.fixed_index, phi)
+    psi_i, psi_j = math.atan2(ni[1], ni[0]), math.atan2(nj[1], nj[0])
+    s = math.sin(psi_j - psi_i)
+    q = problem.rho * phi
+    if abs(s) > 1e-12:
+        x = (Di * math.sin(psi_j) - Dj * math.sin(psi_i)) / s
+        y = -(Di * math.cos(psi_j) - Dj * math.cos(psi_i)) / s
+        return CEdgeSection("point", np.array([x, y, q]), None)
+    same = float(ni @ nj) > 0
+    if (same and abs(Di - Dj) <= tol) or (not same and abs(Di + Dj) <= tol):
+        return CEdgeSection("line", np.array([Di * ni[0], Di * ni[1], q]), np.array([ni[1], -ni[0], 0.0]))
+    return CEdgeSection("empty", None, None)
+
+
+def c_edge_tangent(gi: ContactGeometry, gj: ContactGeometry, toward: Array, *,
+                   rel_tol: float = 1e-9) -> Array:
+    """Unit tangent of the C-edge, ``unit(n'_i x n'_j)``, oriented so that ``t . toward > 0``.
+
+    Parameters
+    ----------
+    gi, gj : ContactGeometry
+        The two contacts at the same configuration.
+    toward : array (3,)
+        Usually ``p2 - p1``.
+
+    Raises
+    ------
+    IllPosedError
+        If the C-face normals are parallel (degenerate C-edge) or ``toward`` is orthogonal to
+        the tangent (the goal gives no sense of motion along the C-edge).
+    """
+    a, b = gi.n_prime, gj.n_prime
+    t = np.cross(a, b)
+    nt = float(np.linalg.norm(t))
+    if nt <= rel_tol * float(np.linalg.norm(a) * np.linalg.norm(b)):
+        raise IllPosedError(
+            f"degenerate C-edge: the C-face normals n'_i = {np.round(a, 6).tolist()} and "
+            f"n'_j = {np.round(b, 6).tolist()} are parallel, so the two contacts do not define a curve")
+    t = t / nt
+    d = float(t @ toward)
+    if abs(d) <= rel_tol * max(1.0, float(np.linalg.norm(toward))):
+        raise IllPosedError(
+            "the goal direction p2 - p1 is orthogonal to the C-edge tangent: no sense of motion "
+            "along the C-edge moves toward the goal")
+    return t if d > 0 else -t

@@ -1,0 +1,236 @@
+"""One basic contact at a configuration: C-face line, gap, contact frame and friction cone.
+
+Paper sections 2.1 and 3.2 (eqs. 1-3 and 6-9) with the conventions of ``conventions.md``:
+``n`` points from the fixed object into the mobile one, ``r = (x, y) - c`` runs from the contact
+point to the reference point, and the friction cone is built from the *unnormalized*
+``n' = (n_x, n_y, n_q / rho)`` (the printed paper uses ``n_hat``; see the errata).
+
+All vectors in generalized coordinates ``(x, y, q)`` are shape ``(3,)``; lengths in the
+problem's unit; angles in radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .polygon import Polygon
+from .problem import ContactSpec, Pose, Problem
+
+Array = NDArray[np.float64]
+
+
+def _unit(v: Array) -> Array:
+    return v / float(np.linalg.norm(v))
+
+
+@dataclass(frozen=True)
+class ContactGeometry:
+    """Geometry of one basic contact at one configuration.
+
+    Attributes
+    ----------
+    type : "A" or "B"
+    n : array (2,)
+        Unit contact normal in {W}, from the fixed object into the mobile one.
+    psi : float
+        Orientation of ``n`` in {W} (``psi_W``) [rad].
+    D : float
+        Distance term of the ruling line ``n . (x, y) = D`` (eqs. 1-3) [length].
+    gap : float
+        ``g = n . (x, y) - D``: zero on the C-face, positive when separated [length].
+    c : array (2,)
+        Contact point in {W}: the mobile vertex (type B) or the fixed vertex (type A).
+    r : array (2,)
+        ``(x, y) - c`` [length].
+    edge_param : float
+        Position of the contact point along its contact edge, 0 at its first vertex and 1 at
+        its second; inside the edge when in ``[0, 1]``.
+    edge_length : float
+        Length of the contact edge [length].
+    rho, mu : float
+    """
+
+    type: Literal["A", "B"]
+    n: Array
+    psi: float
+    D: float
+    gap: float
+    c: Array
+    r: Array
+    edge_param: float
+    edge_length: float
+    rho: float
+    mu: float
+
+    @property
+    def n_q(self) -> float:
+        """``n_q = n_x r_y - n_y r_x``: torque of a unit normal force at ``c`` [length]."""
+        return float(self.n[0] * self.r[1] - self.n[1] * self.r[0])
+
+    @property
+    def v_q(self) -> float:
+        """``v_q = n_x r_x + n_y r_y``: torque of a unit tangential force along ``t`` [length]."""
+        return float(self.n[0] * self.r[0] + self.n[1] * self.r[1])
+
+    @property
+    def t(self) -> Array:
+        """Physical tangent ``(n_y, -n_x)``, shape (2,)."""
+        return np.array([self.n[1], -self.n[0]])
+
+    @property
+    def n_prime(self) -> Array:
+        """Unnormalized generalized normal ``n' = (n_x, n_y, n_q / rho)`` = grad of the gap in (x, y, q)."""
+        return np.array([self.n[0], self.n[1], self.n_q / self.rho])
+
+    @property
+    def n_hat(self) -> Array:
+        """Unit generalized normal ``n' / |n'|`` (eq. 6)."""
+        return _unit(self.n_prime)
+
+    @property
+    def t_r(self) -> Array:
+        """Pure rotation about the contact point, unnormalized: ``(-r_y, r_x, rho)`` (eq. 7)."""
+        return np.array([-self.r[1], self.r[0], self.rho])
+
+    @property
+    def t_p(self) -> Array:
+        """Unit vector completing the right-handed frame ``[t_r, t_p, n_hat]``: ``n_hat x t_r_hat``."""
+        return np.cross(self.n_hat, _unit(self.t_r))
+
+    @property
+    def t_s(self) -> Array:
+        """Pure sliding ``(n_y, -n_x, 0)`` (eq. 8), unit."""
+        return np.array([self.n[1], -self.n[0], 0.0])
+
+    @property
+    def t_q(self) -> Array:
+        """Unit vector completing the right-handed frame ``[t_q, t_s, n_hat]``: ``t_s x n_hat``;
+        its q-component is positive."""
+        return np.cross(self.t_s, self.n_hat)
+
+    @property
+    def v_f(self) -> Array:
+        """Generalized friction vector ``(n_y, -n_x, v_q / rho)`` (eq. 9).
+
+        The generalized force of a unit tangential force along ``t``; ``v_f . v`` is the sliding
+        speed along ``t`` of the mobile object's material point at ``c``.
+        """
+        return np.array([self.n[1], -self.n[0], self.v_q / self.rho])
+
+    def cone_edge(self, sense: int, *, mu: float | None = None, normalized_normal: bool = False) -> Array:
+        """Unit friction-cone edge ``unit(n' + sense * mu * v_f)``; ``sense`` is +1 or -1.
+
+        ``normalized_normal=True`` builds it from ``n_hat`` as the printed paper does (erratum).
+        """
+        m = self.mu if mu is None else mu
+        base = self.n_hat if normalized_normal else self.n_prime
+        return _unit(base + sense * m * self.v_f)
+
+    @property
+    def e_plus(self) -> Array:
+        """``unit(n' + mu v_f)``: the reaction of a contact sliding with ``v_f . v < 0``."""
+        return self.cone_edge(+1)
+
+    @property
+    def e_minus(self) -> Array:
+        """``unit(n' - mu v_f)``: the reaction of a contact sliding with ``v_f . v > 0``."""
+        return self.cone_edge(-1)
+
+    @property
+    def ne_plus(self) -> float:
+        """``n' . e_plus``; ``<= 0`` makes sliding with ``v_f . v < 0`` ill-posed."""
+        return float(self.n_prime @ self.e_plus)
+
+    @property
+    def ne_minus(self) -> float:
+        """``n' . e_minus``; ``<= 0`` makes sliding with ``v_f . v > 0`` ill-posed."""
+        return float(self.n_prime @ self.e_minus)
+
+    def inside_edge(self, tol: float) -> bool:
+        """Whether the contact point lies on its contact edge segment, within ``tol`` [length]."""
+        slack = tol / self.edge_length
+        return -slack <= self.edge_param <= 1.0 + slack
+
+
+def _rot(phi: float) -> Array:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def face_line(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int, fixed_index: int,
+              phi: float) -> tuple[Array, float]:
+    """Ruling line of the C-face at orientation ``phi``: ``n(phi) . (x, y) = D(phi)`` (eq. 3).
+
+    Type B (eq. 2): ``n`` is the fixed edge's outward normal and ``D = n . a - n . R(phi) v``
+    for the fixed edge's first vertex ``a`` and the mobile vertex ``v`` in {T}.
+    Type A (eq. 1): ``n = -R(phi) n_T`` for the mobile edge's outward normal ``n_T`` in {T},
+    ``D = n . m + d_T`` with the fixed vertex ``m`` and ``d_T = n_T . u0`` (``u0`` the edge's first
+    vertex in {T}).
+
+    Returns
+    -------
+    n : array (2,)
+    D : float
+    """
+    R = _rot(phi)
+    if kind == "B":
+        a, _ = fixed.edge(fixed_index)
+        n = fixed.edge_normal(fixed_index)
+        v = mobile.vertices[mobile_index]
+        return n, float(n @ a - n @ (R @ v))
+    u0, _ = mobile.edge(mobile_index)
+    n = -(R @ mobile.edge_normal(mobile_index))
+    m = fixed.vertices[fixed_index]
+    return n, float(n @ m + mobile.edge_normal(mobile_index) @ u0)
+
+
+def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobile_index: int,
+                  fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
+    """Geometry of one basic contact at ``pose``.
+
+    Parameters
+    ----------
+    mobile : Polygon
+        Mobile polygon in {T}.
+    fixed : Polygon
+        The fixed polygon involved, in {W}.
+    kind : "A" or "B"
+    mobile_index : int
+        Mobile vertex (B) or mobile edge (A).
+    fixed_index : int
+        Fixed edge (B) or fixed vertex (A).
+    pose : Pose
+    rho, mu : float
+    """
+    n, D = face_line(mobile, fixed, kind, mobile_index, fixed_index, pose.phi)
+    p = np.array([pose.x, pose.y])
+    R = _rot(pose.phi)
+    if kind == "B":
+        c = p + R @ mobile.vertices[mobile_index]
+        a, b = fixed.edge(fixed_index)
+    else:
+        c = np.array(fixed.vertices[fixed_index], dtype=float)
+        u0, u1 = mobile.edge(mobile_index)
+        a, b = p + R @ u0, p + R @ u1
+    d = b - a
+    L = float(np.linalg.norm(d))
+    s = float((c - a) @ d) / (L * L)
+    psi = math.atan2(n[1], n[0])
+    return ContactGeometry(kind, n, psi, D, float(n @ p - D), c, p - c, s, L, rho, mu)
+
+
+def contact_geometry(problem: Problem, spec: ContactSpec, pose: Pose | None = None) -> ContactGeometry:
+    """Geometry of contact ``spec`` of ``problem`` at ``pose`` (default: the start)."""
+    pose = problem.start if pose is None else pose
+    return basic_contact(problem.mobile, problem.fixed[spec.fixed], spec.type, spec.mobile_index,
+                         spec.fixed_index, pose, problem.rho, spec.mu)
+
+
+def contact_geometries(problem: Problem, pose: Pose | None = None) -> list[ContactGeometry]:
+    """Geometry of every contact of ``problem`` at ``pose`` (default: the start), in file order."""
+    return [contact_geometry(problem, s, pose) for s in problem.contacts]

@@ -1,0 +1,232 @@
+"""Simple polygons in the plane: mass properties, edges, normals and intersection tests.
+
+Vertices are stored counter-clockwise (see ``conventions.md``); edge ``k`` joins vertex ``k``
+to vertex ``(k + 1) mod n`` and its outward normal is ``(d_y, -d_x) / |d|`` for the edge
+direction ``d``. Lengths are in the problem's unit of length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def _cross2(a: Array, b: Array) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A simple polygon given by its vertices, shape ``(n, 2)``, in counter-clockwise order.
+
+    The constructor only checks the array shape; :func:`polygon_defects` lists what makes a
+    vertex list unusable (clockwise, repeated vertices, self-intersection).
+    """
+
+    vertices: Array
+    _edges: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        v = np.array(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
+            raise ValueError(f"a polygon needs an (n, 2) vertex array with n >= 3, got shape {v.shape}")
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+        e = np.roll(v, -1, axis=0) - v
+        e.setflags(write=False)
+        object.__setattr__(self, "_edges", e)
+
+    @property
+    def n(self) -> int:
+        """Number of vertices (and of edges)."""
+        return int(self.vertices.shape[0])
+
+    def edge(self, k: int) -> tuple[Array, Array]:
+        """End points ``(a, b)`` of edge ``k``, each shape ``(2,)``."""
+        return self.vertices[k], self.vertices[(k + 1) % self.n]
+
+    def edge_normal(self, k: int) -> Array:
+        """Outward unit normal of edge ``k``: ``(d_y, -d_x) / |d|``, shape ``(2,)``."""
+        d = self._edges[k]
+        return np.array([d[1], -d[0]]) / math.hypot(d[0], d[1])
+
+    @property
+    def signed_area(self) -> float:
+        """Shoelace area, positive when the vertices are counter-clockwise [length^2]."""
+        v = self.vertices
+        w = np.roll(v, -1, axis=0)
+        return 0.5 * float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]))
+
+    @property
+    def area(self) -> float:
+        """Area [length^2]."""
+        return abs(self.signed_area)
+
+    @property
+    def centroid(self) -> Array:
+        """Centroid of the uniform lamina, shape ``(2,)`` [length]."""
+        v = self.vertices
+        w = np.roll(v, -1, axis=0)
+        cr = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+        a = 0.5 * float(np.sum(cr))
+        cx = float(np.sum((v[:, 0] + w[:, 0]) * cr)) / (6.0 * a)
+        cy = float(np.sum((v[:, 1] + w[:, 1]) * cr)) / (6.0 * a)
+        return np.array([cx, cy])
+
+    @property
+    def polar_moment(self) -> float:
+        """Second moment of area about the frame origin, ``I_o = int (x^2 + y^2) dA`` [length^4]."""
+        v = self.vertices
+        w = np.roll(v, -1, axis=0)
+        cr = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+        ix = np.sum(cr * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2)) / 12.0
+        iy = np.sum(cr * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2)) / 12.0
+        return float(ix + iy) * (1.0 if self.signed_area > 0 else -1.0)
+
+    @property
+    def radius_of_gyration(self) -> float:
+        """``rho = sqrt(I_o / area)`` about the frame origin, uniform density [length]."""
+        return math.sqrt(self.polar_moment / self.area)
+
+    @property
+    def diameter(self) -> float:
+        """Largest distance between two vertices [length]."""
+        v = self.vertices
+        d = v[:, None, :] - v[None, :, :]
+        return float(np.sqrt(np.max(np.sum(d * d, axis=-1))))
+
+    def transformed(self, x: float, y: float, phi: float) -> Array:
+        """Vertices mapped by the pose ``(x, y, phi)``: ``p + R(phi) v``, shape ``(n, 2)``."""
+        c, s = math.cos(phi), math.sin(phi)
+        v = self.vertices
+        return np.column_stack((x + c * v[:, 0] - s * v[:, 1], y + s * v[:, 0] + c * v[:, 1]))
+
+
+def polygon_defects(vertices: Array, tol: float) -> list[str]:
+    """Reasons why a vertex list is not a valid counter-clockwise simple polygon.
+
+    Parameters
+    ----------
+    vertices : array, shape (n, 2)
+    tol : float
+        Length below which two vertices count as repeated [length].
+
+    Returns
+    -------
+    list of str
+        Empty when the polygon is valid.
+    """
+    v = np.asarray(vertices, dtype=float)
+    n = v.shape[0]
+    out: list[str] = []
+    for k in range(n):
+        if np.linalg.norm(v[(k + 1) % n] - v[k]) <= tol:
+            out.append(f"vertices {k} and {(k + 1) % n} coincide (zero-length edge {k})")
+    for i in range(n):
+        for j in range(i + 2, n):
+            if np.linalg.norm(v[i] - v[j]) <= tol and not (i == 0 and j == n - 1):
+                out.append(f"vertices {i} and {j} are repeated")
+    if out:
+        return out
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue
+            a, b = v[i], v[(i + 1) % n]
+            c, d = v[j], v[(j + 1) % n]
+            if segments_intersect(a, b, c, d, tol):
+                out.append(f"edges {i} and {j} intersect (the polygon is self-intersecting)")
+                return out
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    diam = max(float(np.max(np.ptp(v, axis=0))), tol)
+    if abs(area2) <= tol * diam:
+        out.append("the polygon has zero area (all vertices collinear)")
+    elif area2 < 0:
+        out.append("the vertices are clockwise; list them counter-clockwise")
+    return out
+
+
+def _orient(a: Array, b: Array, c: Array) -> float:
+    """Signed distance of ``c`` from the line through ``a`` and ``b`` (positive on the left)."""
+    d = b - a
+    return _cross2(d, c - a) / math.hypot(d[0], d[1])
+
+
+def _on_segment(a: Array, b: Array, p: Array, tol: float) -> bool:
+    d = b - a
+    L2 = float(d @ d)
+    t = float((p - a) @ d) / L2
+    L = math.sqrt(L2)
+    return -tol / L <= t <= 1 + tol / L and abs(_orient(a, b, p)) <= tol
+
+
+def segments_intersect(a: Array, b: Array, c: Array, d: Array, tol: float) -> bool:
+    """Whether closed segments ``ab`` and ``cd`` share a point (within ``tol``)."""
+    o1, o2 = _orient(a, b, c), _orient(a, b, d)
+    o3, o4 = _orient(c, d, a), _orient(c, d, b)
+    if ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)) and (
+        (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)
+    ):
+        return True
+    return any(
+        (
+            _on_segment(a, b, c, tol),
+            _on_segment(a, b, d, tol),
+            _on_segment(c, d, a, tol),
+            _on_segment(c, d, b, tol),
+        )
+    )
+
+
+def segments_cross(a: Array, b: Array, c: Array, d: Array, tol: float) -> bool:
+    """Whether segments ``ab`` and ``cd`` cross properly: each strictly separates the other's ends
+    by more than ``tol``. Touching and collinear overlap do not count."""
+    o1, o2 = _orient(a, b, c), _orient(a, b, d)
+    o3, o4 = _orient(c, d, a), _orient(c, d, b)
+    return ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)) and (
+        (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)
+    )
+
+
+def point_depth(poly: Array, p: Array) -> float:
+    """Signed depth of ``p`` in the polygon with vertices ``poly`` (shape (n, 2), CCW).
+
+    Positive inside (distance to the boundary), negative outside [length].
+    """
+    n = poly.shape[0]
+    inside = False
+    best = math.inf
+    for k in range(n):
+        a, b = poly[k], poly[(k + 1) % n]
+        if (a[1] > p[1]) != (b[1] > p[1]):
+            xint = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+            if xint > p[0]:
+                inside = not inside
+        d = b - a
+        t = min(1.0, max(0.0, float((p - a) @ d) / float(d @ d)))
+        best = min(best, float(np.linalg.norm(a + t * d - p)))
+    return best if inside else -best
+
+
+def penetration(p: Array, q: Array, tol: float) -> str | None:
+    """Describe how polygons ``p`` and ``q`` (vertex arrays, CCW) overlap by more than ``tol``.
+
+    Touching (a vertex on an edge, collinear edges) is not overlap. Returns ``None`` when the
+    interiors are disjoint up to ``tol``.
+    """
+    for i in range(p.shape[0]):
+        for j in range(q.shape[0]):
+            if segments_cross(p[i], p[(i + 1) % p.shape[0]], q[j], q[(j + 1) % q.shape[0]], tol):
+                return f"edge {i} of the first crosses edge {j} of the second"
+    for i in range(p.shape[0]):
+        if point_depth(q, p[i]) > tol:
+            return f"vertex {i} of the first lies inside the second"
+    for j in range(q.shape[0]):
+        if point_depth(p, q[j]) > tol:
+            return f"vertex {j} of the second lies inside the first"
+    return None

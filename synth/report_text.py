@@ -1,0 +1,57 @@
+"""Plain-text summaries for the terminal."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .contact import contact_geometries
+from .problem import Problem
+
+
+def _fmt(v: Any) -> str:
+    return "(" + ", ".join(f"{float(x):+.4f}" for x in v) + ")"
+
+
+def problem_summary(problem: Problem) -> str:
+    """One-screen summary of a validated problem."""
+    lines = [f"{problem.path}: {problem.name or '(unnamed)'}"]
+    m = problem.mobile
+    lines.append(f"  mobile: {m.n} vertices, area {m.area:.6g}, centroid {_fmt(m.centroid)} in {{T}}")
+    for i, f in enumerate(problem.fixed):
+        lines.append(f"  fixed[{i}]: {f.n} vertices, area {f.area:.6g}")
+    lines.append(f"  rho = {problem.rho:.6g}" + (" (defaulted: radius of gyration about {T})" if problem.rho_defaulted else " (given)"))
+    b = problem.isotropic_damping
+    lines.append("  damping: B = " + (f"{b:g} I" if b is not None else "general SPD 3x3"))
+    s, g = problem.start, problem.goal
+    lines.append(f"  start (x, y, phi) = ({s.x:.6g}, {s.y:.6g}, {s.phi:.6g})   goal = ({g.x:.6g}, {g.y:.6g}, {g.phi:.6g})")
+    how = "detected at the start" if problem.contacts_detected else "listed"
+    lines.append(f"  contacts ({len(problem.contacts)}, {how}):")
+    for i, (c, geo) in enumerate(zip(problem.contacts, contact_geometries(problem), strict=True)):
+        inside = "inside edge" if geo.inside_edge(problem.tol) else "OUTSIDE edge"
+        flags = []
+        if geo.ne_plus <= 0:
+            flags.append("n'.e_plus <= 0: sliding with v_f.v < 0 ill-posed")
+        if geo.ne_minus <= 0:
+            flags.append("n'.e_minus <= 0: sliding with v_f.v > 0 ill-posed")
+        extra = ("; " + "; ".join(flags)) if flags else ""
+        lines.append(f"    [{i}] {c.describe()}, mu {c.mu:g}: gap {geo.gap:+.3e}, {inside} "
+                     f"(t = {geo.edge_param:.4f}){extra}")
+    if not problem.contacts:
+        lines.append("    (none: the mobile polygon is free at the start)")
+    u = problem.uncertainty
+    if u is not None:
+        lines.append(f"  uncertainty: mu {u.mu}, normal angle +-{u.normal_angle:g} rad, position +-{u.position:g}")
+    return "\n".join(lines)
+
+
+def geometry_text(problem: Problem, d: dict[str, Any]) -> str:
+    """Human-readable form of the ``synth geometry`` document."""
+    lines = [f"{problem.path}: rho = {d['rho']:.6g}"]
+    for i, c in enumerate(d["contacts"]):
+        lines.append(f"contact [{i}] {c['feature']} gap {c['gap']:+.3e}")
+        for k in ("c", "n", "r", "n_prime", "n_hat", "t_r", "t_p", "t_s", "t_q", "v_f", "e_plus", "e_minus"):
+            lines.append(f"  {k:8s} {_fmt(c[k])}")
+        lines.append(f"  n'.e+ = {c['ne_plus']:+.4f}   n'.e- = {c['ne_minus']:+.4f}")
+    if "c_edge_tangent" in d:
+        lines.append(f"C-edge tangent {_fmt(d['c_edge_tangent'])}")
+    return "\n".join(lines)
