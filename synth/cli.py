@@ -78,6 +78,112 @@ def cmd_geometry(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_vec(text: str, what: str) -> Any:
+    import numpy as np
+
+    try:
+        parts = [float(x) for x in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 3 or not all(np.isfinite(parts)):
+        from .errors import SynthError
+
+        raise SynthError(f"{what} must be three finite numbers VX,VY,VQ separated by commas, got {text!r}")
+    return np.array(parts)
+
+
+def _command_for(problem: Any, args: argparse.Namespace) -> Any:
+    if args.method == "closed-form":
+        from .closed_form import closed_form_command
+
+        return closed_form_command(problem, paper_literal=getattr(args, "paper_literal", False))
+    from .synthesize import synthesize
+
+    return synthesize(problem, solver=args.solver, nominal=args.nominal,
+                      maximize_margin=getattr(args, "maximize_margin", False))
+
+
+def cmd_command(args: argparse.Namespace) -> int:
+    """Compute a command and print it with its prediction and margins."""
+    from .margins import margins_from_state
+    from .state import contact_state
+
+    problem = _load(args.file)
+    cmd = _command_for(problem, args)
+    m = margins_from_state(contact_state(problem), cmd.v_c, cmd.desired_modes, size=problem.size)
+    d = cmd.to_dict()
+    d["margins"] = m.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    from .report_text import command_text
+
+    print(command_text(problem, cmd, m))
+    return 0
+
+
+def cmd_margins(args: argparse.Namespace) -> int:
+    """Closed-form and QP commands side by side with their margins."""
+    from .closed_form import closed_form_command
+    from .errors import SynthError
+    from .margins import margins_from_state
+    from .state import contact_state
+    from .synthesize import synthesize
+
+    problem = _load(args.file)
+    state = contact_state(problem)
+    out: dict[str, Any] = {}
+    for name, make in (("closed-form", lambda: closed_form_command(problem)),
+                       ("qp", lambda: synthesize(problem, solver=args.solver))):
+        try:
+            c = make()
+        except SynthError as exc:
+            out[name] = {"error": str(exc)}
+            continue
+        out[name] = {"v_c": _vec(c.v_c), "desired_modes": list(c.desired_modes),
+                     "margins": margins_from_state(state, c.v_c, c.desired_modes, size=problem.size).to_dict()}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    from .report_text import margins_table
+
+    print(margins_table(problem, out))
+    return 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Closed-loop simulation from the start toward the goal."""
+    from pathlib import Path
+
+    from .simulate import simulate
+
+    problem = _load(args.file)
+    v_c = _parse_vec(args.velocity, "--velocity") if args.velocity else None
+    method = "constant" if v_c is not None else args.method
+    res = simulate(problem, method, v_c=v_c, dt=args.dt, max_steps=args.max_steps, solver=args.solver,
+                   progress=True, ambiguity=args.ambiguity)
+    summary = res.summary()
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        stem = f"{problem.name or Path(args.file).stem}-{method}"
+        traj = out / f"{stem}.{args.format}"
+        (res.write_csv if args.format == "csv" else res.write_jsonl)(traj)
+        from .plot import draw_simulation
+
+        pic = out / f"{stem}.png"
+        draw_simulation(problem, res, pic)
+        summary["trajectory"] = str(traj)
+        summary["picture"] = str(pic)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        from .report_text import simulation_text
+
+        print(simulation_text(problem, summary))
+    return 0 if res.reached_goal else 3
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``synth``."""
     p = argparse.ArgumentParser(prog="synth", description="Velocity commands for compliant planar "
@@ -95,6 +201,40 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", metavar="FILE")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_geometry)
+
+    s = sub.add_parser("command", help="the command for a problem, with its prediction and margins",
+                       description="Compute the commanded velocity (QP by default, or the paper's closed form).")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--method", choices=["qp", "closed-form"], default="qp")
+    s.add_argument("--nominal", action="store_true", help="ignore [uncertainty]")
+    s.add_argument("--solver", default=None, help="qpsolvers backend (default daqp)")
+    s.add_argument("--maximize-margin", action="store_true", help="two contacts: maximize the smaller normal force")
+    s.add_argument("--paper-literal", action="store_true", help="closed form exactly as printed (with its errors)")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=cmd_command)
+
+    s = sub.add_parser("margins", help="closed-form and QP margins side by side",
+                       description="Robustness margins of the closed-form and the QP commands.")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--solver", default=None)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_margins)
+
+    s = sub.add_parser("simulate", help="closed-loop simulation toward the goal",
+                       description="Execute the compliant motion from the start toward the goal with the forward "
+                       "model as the plant. Exit code 0 when the goal is reached, 3 otherwise.")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--method", choices=["closed-form", "qp"], default="qp")
+    s.add_argument("--velocity", default=None, metavar="VX,VY,VQ", help="a constant command instead")
+    s.add_argument("--dt", type=float, default=None, help="control period [s] (default 0.01 size/speed)")
+    s.add_argument("--max-steps", type=int, default=None)
+    s.add_argument("--solver", default=None)
+    s.add_argument("--ambiguity", choices=["pessimistic", "desired"], default="pessimistic",
+                   help="which forward solution to follow when there are several")
+    s.add_argument("--out", default=None, metavar="DIR", help="write the trajectory and a picture here")
+    s.add_argument("--format", choices=["csv", "jsonl"], default="csv")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_simulate)
     return p
 
 

@@ -34,6 +34,13 @@ class ProblemFileError(SynthError, ValueError):
         super().__init__(f"{where}: {reason}")
 
 
+class InputError(SynthError, ValueError):
+    """An argument passed to a synth function is invalid: wrong shape, not finite, out of range.
+
+    Example: a commanded velocity that is not three finite numbers.
+    """
+
+
 class IllPosedError(SynthError, ValueError):
     """The requested computation is not defined for this contact situation.
 

@@ -229,4 +229,44 @@ def penetration(p: Array, q: Array, tol: float) -> str | None:
     for j in range(q.shape[0]):
         if point_depth(p, q[j]) > tol:
             return f"vertex {j} of the second lies inside the first"
+    # Without proper crossings or vertices inside, the boundaries meet only where a vertex of one
+    # lies on an edge of the other. Split every edge at those vertices: if the interiors overlap,
+    # some piece runs through the other's interior, or the interiors coincide (then two collinear
+    # edges overlap with the same direction, both interiors on their left).
+    for first, (a_poly, b_poly) in (("first", (p, q)), ("second", (q, p))):
+        k = _edge_inside(a_poly, b_poly, tol)
+        if k is not None:
+            other = "second" if first == "first" else "first"
+            return f"edge {k} of the {first} passes through the interior of the {other}"
+    for i in range(p.shape[0]):
+        a, b = p[i], p[(i + 1) % p.shape[0]]
+        for j in range(q.shape[0]):
+            c, d = q[j], q[(j + 1) % q.shape[0]]
+            if (float((b - a) @ (d - c)) > 0 and abs(_orient(a, b, c)) <= tol and abs(_orient(a, b, d)) <= tol
+                    and _collinear_overlap(a, b, c, d) > tol):
+                return f"edge {i} of the first and edge {j} of the second overlap with the interiors on the same side"
     return None
+
+
+def _edge_inside(p: Array, q: Array, tol: float) -> int | None:
+    """First edge of ``p`` with a piece (between the vertices of ``q`` lying on it) inside ``q``."""
+    n = p.shape[0]
+    for i in range(n):
+        a, b = p[i], p[(i + 1) % n]
+        d = b - a
+        L2 = float(d @ d)
+        ts = [0.0, 1.0]
+        ts += [min(1.0, max(0.0, float((w - a) @ d) / L2)) for w in q if _on_segment(a, b, w, tol)]
+        ts.sort()
+        for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
+            if (t1 - t0) * math.sqrt(L2) > tol and point_depth(q, a + 0.5 * (t0 + t1) * d) > tol:
+                return i
+    return None
+
+
+def _collinear_overlap(a: Array, b: Array, c: Array, d: Array) -> float:
+    """Length of the overlap of the projections of segment ``cd`` and segment ``ab`` on ``ab``."""
+    u = (b - a) / math.hypot(*(b - a))
+    lo = max(0.0, min(float((c - a) @ u), float((d - a) @ u)))
+    hi = min(math.hypot(*(b - a)), max(float((c - a) @ u), float((d - a) @ u)))
+    return hi - lo

@@ -162,7 +162,8 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     for i, f in enumerate(fixed):
         why = penetration(world, f.vertices, tol)
         if why is not None:
-            raise rd.fail("start", f"the mobile polygon overlaps fixed[{i}] at the start ({why.replace('first', 'mobile polygon').replace('second', f'fixed[{i}]')}); "
+            why = why.replace("the first", "the mobile polygon").replace("the second", f"fixed[{i}]")
+            raise rd.fail("start", f"the mobile polygon overlaps fixed[{i}] at the start ({why}); "
                           "move the start so that the polygons only touch")
 
     raw_contacts = top.get("contacts", [])
@@ -172,7 +173,8 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     keys = [c.key() for c in contacts]
     for i, k in enumerate(keys):
         if k in keys[:i]:
-            raise rd.fail(f"contacts[{i}]", f"repeats contacts[{keys.index(k)}]")
+            raise rd.fail(f"contacts[{i}]", f"repeats contacts[{keys.index(k)}] ({contacts[i].describe()}); "
+                          "list each basic contact once")
 
     uncertainty = _uncertainty(rd, top["uncertainty"], mu, contacts) if "uncertainty" in top else None
 
@@ -185,8 +187,10 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
             raise rd.fail(f"contacts[{i}]", f"({c.describe()}) has gap {g.gap:.6g} at the start; a listed "
                           f"contact must hold there (|gap| <= {problem.tol:.3g})")
         if not g.inside_edge(problem.tol):
-            raise rd.fail(f"contacts[{i}]", f"({c.describe()}): the contact point lies outside its edge "
-                          f"(edge parameter {g.edge_param:.6g}, valid 0..1)")
+            edge = f"fixed[{c.fixed}] edge {c.fixed_index}" if c.type == "B" else f"mobile edge {c.mobile_index}"
+            raise rd.fail(f"contacts[{i}]", f"({c.describe()}): the contact point ({g.c[0]:.6g}, {g.c[1]:.6g}) "
+                          f"lies on the line of {edge} but outside the edge (edge parameter {g.edge_param:.6g}, "
+                          "valid 0..1)")
     if not contacts:
         found = detect_contacts(mobile, tuple(fixed), start, problem.tol, mu, rho)
         from dataclasses import replace
@@ -240,8 +244,9 @@ def _contact(rd: _Reader, value: Any, i: int, mu: float, mobile: Polygon, fixed:
     rd.table(value, field, CONTACT_KEYS[kind])
     f = rd.integer(rd.required(value, "fixed", field), f"{field}.fixed")
     if not 0 <= f < len(fixed):
-        raise rd.fail(f"{field}.fixed", f"= {f}, but there are {len(fixed)} [[fixed]] polygons "
-                      f"(valid: 0..{len(fixed) - 1})")
+        there = ("there is 1 [[fixed]] polygon (valid: 0)" if len(fixed) == 1
+                 else f"there are {len(fixed)} [[fixed]] polygons (valid: 0..{len(fixed) - 1})")
+        raise rd.fail(f"{field}.fixed", f"= {f}, but {there}")
     nf = fixed[f].n
     if kind == "B":
         mi = rd.integer(rd.required(value, "mobile_vertex", field), f"{field}.mobile_vertex")
@@ -274,7 +279,8 @@ def _uncertainty(rd: _Reader, value: Any, mu: float, contacts: tuple[ContactSpec
         if lo > hi:
             raise rd.fail("uncertainty.mu", f"= [{lo}, {hi}] is reversed; write [lo, hi] with lo <= hi")
         if not lo <= mu <= hi:
-            raise rd.fail("uncertainty.mu", f"= [{lo}, {hi}] excludes the nominal mu = {mu}; the interval must contain it")
+            raise rd.fail("uncertainty.mu", f"= [{lo}, {hi}] excludes the nominal mu = {mu}; "
+                          "the interval must contain it")
         interval = (lo, hi)
     angle = rd.nonnegative(t.get("normal_angle", 0.0), "uncertainty.normal_angle")
     if angle >= math.pi / 2:

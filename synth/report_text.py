@@ -55,3 +55,64 @@ def geometry_text(problem: Problem, d: dict[str, Any]) -> str:
     if "c_edge_tangent" in d:
         lines.append(f"C-edge tangent {_fmt(d['c_edge_tangent'])}")
     return "\n".join(lines)
+
+
+def _num(x: Any) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.4g}"
+    return str(x)
+
+
+def command_text(problem: Problem, cmd: Any, m: Any) -> str:
+    """A command, its forward prediction and margins, for the terminal."""
+    lines = [f"{problem.path}: {cmd.method}"]
+    lines.append(f"  v_c = {_fmt(cmd.v_c)}   v_t = {_fmt(cmd.v_t)}   v_f = {_fmt(cmd.v_f)}")
+    lines.append(f"  desired modes: {', '.join(cmd.desired_modes)}")
+    if cmd.solver is not None:
+        s = cmd.solver
+        lines.append(f"  solver {s.name}: {s.status}, residuals {s.primal_residual:.2g}/{s.dual_residual:.2g}, "
+                     f"{1e6 * s.solve_time:.0f} us")
+    if cmd.predicted is not None:
+        lines.append(f"  forward model: {cmd.predicted.status}")
+        for sol in cmd.predicted.solutions:
+            lines.append(f"    v_o = {_fmt(sol.v_o)} modes {', '.join(sol.modes)} lam_n {_fmt(sol.lam_n)}")
+    d = m.to_dict()
+    lines.append("  margins: " + ", ".join(f"{k} {_num(v)}" for k, v in d.items() if k != "modes"))
+    return "\n".join(lines)
+
+
+def margins_table(problem: Problem, out: dict[str, Any]) -> str:
+    """Closed form and QP margins side by side."""
+    keys = ["holds", "unique", "min_normal_force", "sliding_speed_margin", "stick_friction_margin", "mu_interval",
+            "normal_angle", "position"]
+    lines = [f"{problem.path}", f"  {'':24s}{'closed-form':>26s}{'qp':>26s}"]
+    cols = []
+    for name in ("closed-form", "qp"):
+        d = out[name]
+        cols.append(d.get("margins", {}) if "error" not in d else {k: "error" for k in keys})
+    lines.append(f"  {'v_c':24s}" + "".join(f"{_fmt(out[n]['v_c']) if 'v_c' in out[n] else 'error':>26s}"
+                                          for n in ("closed-form", "qp")))
+    for k in keys:
+        lines.append(f"  {k:24s}" + "".join(f"{_num(c.get(k)):>26s}" for c in cols))
+    for name in ("closed-form", "qp"):
+        if "error" in out[name]:
+            lines.append(f"  {name}: {out[name]['error']}")
+    return "\n".join(lines)
+
+
+def simulation_text(problem: Problem, s: dict[str, Any]) -> str:
+    """Summary of a simulation."""
+    lines = [f"{problem.path}: simulate ({s['method']}): {s['reason']} - {s['message']}",
+             f"  steps {s['steps']}, final error {s['final_error']:.3g}, max penetration {s['max_penetration']:.2g} "
+             f"({s['max_penetration_relative']:.2g} of the object's size), ambiguous steps {s['ambiguous_steps']}"]
+    for m in s["modes"][:12]:
+        lines.append(f"  from step {m['step']}: " + ", ".join(f"{c} {mo}" for c, mo in zip(m['contacts'], m['modes'],
+                                                                                         strict=True)))
+    if len(s["modes"]) > 12:
+        lines.append(f"  ... {len(s['modes']) - 12} more mode changes")
+    for k in ("trajectory", "picture"):
+        if k in s:
+            lines.append(f"  {k}: {s[k]}")
+    return "\n".join(lines)

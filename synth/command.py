@@ -1,0 +1,159 @@
+"""The command result and the desired motion shared by the closed form and the QP.
+
+The desired motion ``v_t`` is Prop. 5 (one contact, with the eq. 12 erratum: ``p_aux`` by
+rotation about the contact point) or Prop. 7 (two contacts: the C-edge tangent toward the goal).
+Each contact's desired mode follows from the sliding speed ``v_f . v_t`` of its material point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .cedge import c_edge_tangent
+from .contact import ContactGeometry
+from .errors import IllPosedError
+
+Array = NDArray[np.float64]
+
+#: Relative sliding speed below which a contact's desired mode is "stick".
+STICK_REL_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class SolverInfo:
+    """How a QP was solved: backend, status, residuals and wall time [s]."""
+
+    name: str
+    status: str
+    primal_residual: float
+    dual_residual: float
+    duality_gap: float
+    solve_time: float
+    iterations: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class Command:
+    """A commanded velocity and what it is meant to and predicted to do.
+
+    Attributes
+    ----------
+    method : str
+        ``"closed-form"``, ``"closed-form (paper-literal)"`` or ``"qp"``.
+    v_c : array (3,)
+        Commanded velocity in ``(x, y, q)`` [length/s].
+    v_t : array (3,)
+        Desired motion (Prop. 5 or 7) [length/s].
+    v_f : array (3,)
+        ``v_c - v_t``: the contact-maintaining component [length/s].
+    desired_modes : tuple of str
+        Per contact: ``"slide+"``, ``"slide-"`` or ``"stick"``.
+    predicted : Prediction or None
+        Forward-model outcome of ``v_c`` at the nominal contact state.
+    solver : SolverInfo or None
+        For QP commands.
+    details : dict
+        Method-specific data (chosen cone edges, targets, scenarios).
+    """
+
+    method: str
+    v_c: Array
+    v_t: Array
+    v_f: Array
+    desired_modes: tuple[str, ...]
+    predicted: Any = None
+    solver: SolverInfo | None = None
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the document of ``synth command --json`` without margins)."""
+        return {
+            "method": self.method,
+            "v_c": [float(x) for x in self.v_c],
+            "v_t": [float(x) for x in self.v_t],
+            "v_f": [float(x) for x in self.v_f],
+            "desired_modes": list(self.desired_modes),
+            "predicted": None if self.predicted is None else self.predicted.to_dict(),
+            "solver": None if self.solver is None else self.solver.to_dict(),
+        }
+
+
+def _rot(a: float) -> Array:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array, speed: float, *,
+                     paper_literal: bool = False, tol: float = 1e-12) -> Array:
+    """Desired motion ``v_t`` from configuration ``p1`` toward ``p2`` (Props. 5 and 7).
+
+    One contact (Prop. 5): ``v_t = speed * unit(alpha_r t_r + alpha_s t_s)`` with
+    ``alpha_r = (q2 - q1) / rho`` [rad], ``alpha_s = u_p . t_s``, ``u_p = (p2 - p_aux)_xy`` and
+    ``p_aux_xy = c + R(alpha_r) r`` (rotation about the contact point; ``paper_literal=True`` uses
+    the printed eq. 12, ``p1_xy + R(alpha_r) r``).
+    Two contacts (Prop. 7): ``v_t = speed * unit(n'_i x n'_j)``, sense toward ``p2``.
+
+    Parameters
+    ----------
+    contacts : tuple of ContactGeometry
+        One or two contacts at ``p1``.
+    p1, p2 : array (3,)
+        Current and goal configurations ``(x, y, q)`` [length].
+    speed : float
+        ``|v_t|`` [length/s].
+    tol : float
+        Distance to the goal below which the motion is ill-posed [length].
+
+    Raises
+    ------
+    IllPosedError
+        At the goal, with no or more than two contacts, or when the goal gives no direction.
+    """
+    d = p2 - p1
+    if float(np.linalg.norm(d)) <= tol:
+        raise IllPosedError("the start is already at the goal (|p2 - p1| = "
+                            f"{float(np.linalg.norm(d)):.3g}): there is no motion to command")
+    if len(contacts) == 1:
+        g = contacts[0]
+        alpha_r = float(d[2]) / g.rho
+        R = _rot(alpha_r)
+        center = p1[:2] if paper_literal else g.c
+        p_aux = center + R @ g.r
+        u_p = np.array([p2[0] - p_aux[0], p2[1] - p_aux[1], 0.0])
+        alpha_s = float(u_p @ g.t_s)
+        w = alpha_r * g.t_r + alpha_s * g.t_s
+        nw = float(np.linalg.norm(w))
+        if nw <= tol:
+            raise IllPosedError("the goal is reached neither by rotating about the contact point nor by "
+                                "sliding (alpha_r t_r + alpha_s t_s = 0): it lies off the C-face's tangent plane")
+        return speed * w / nw
+    if len(contacts) == 2:
+        return speed * c_edge_tangent(contacts[0], contacts[1], d)
+    raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(contacts)}")
+
+
+def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array) -> tuple[str, ...]:
+    """Each contact's mode under the desired motion: the sign of its sliding speed ``v_f . v_t``."""
+    out = []
+    scale = float(np.linalg.norm(v_t))
+    for g in contacts:
+        s = float(g.v_f @ v_t)
+        if abs(s) <= STICK_REL_TOL * scale * float(np.linalg.norm(g.v_f)):
+            out.append("stick")
+        else:
+            out.append("slide+" if s > 0 else "slide-")
+    return tuple(out)
+
+
+def sliding_sense(mode: str) -> int:
+    """+1 for ``slide+``, -1 for ``slide-``, 0 for ``stick``."""
+    return {"slide+": 1, "slide-": -1, "stick": 0}[mode]

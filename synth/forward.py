@@ -1,0 +1,849 @@
+r"""The exact forward model ("the referee"): every quasi-static motion of a damping-controlled object.
+
+Given the contact state at one configuration (active basic contacts ``k = 0..K-1`` with the
+generalized normal ``n'_k`` and friction vector ``v_f_k``, friction coefficients ``mu_k``, and
+the damping matrix ``B``, symmetric positive definite, all in generalized coordinates
+``(x, y, q = rho phi)``) and a commanded velocity ``v_c``, :func:`predict` finds **every**
+``(v_o, lam_n, lam_t)`` with the quasi-static balance (eq. 5, ``conventions.md``)
+
+.. math::
+
+    B (v_c - v_o) + \sum_k (\lambda_{n,k} n'_k + \lambda_{t,k} v_{f,k}) = 0
+
+and, at every contact, exactly one of (exact Coulomb friction, velocity-level contact):
+
+==========  ======================================================================
+separate    ``lam_n = lam_t = 0``, ``n'.v_o >= 0``
+stick       ``n'.v_o = 0``, ``v_f.v_o = 0``, ``lam_n >= 0``, ``|lam_t| <= mu lam_n``
+slide+      ``n'.v_o = 0``, ``v_f.v_o > 0``, ``lam_t = -mu lam_n``, ``lam_n >= 0``
+slide-      ``n'.v_o = 0``, ``v_f.v_o < 0``, ``lam_t = +mu lam_n``, ``lam_n >= 0``
+==========  ======================================================================
+
+``lam_n`` is the normal contact force [force], ``lam_t`` the tangential one along
+``t = (n_y, -n_x)`` [force]; ``lam_n n' + lam_t v_f`` is their generalized force
+``(F_x, F_y, tau / rho)``. ``n'.v_o`` is the normal speed and ``v_f.v_o`` the sliding speed of the
+mobile object's material point at the contact [length/s].
+
+Method
+------
+All ``4**K`` mode assignments are enumerated. In each, the equalities are linear; eliminating
+``v_o = v_c + B^-1 G lam`` leaves a square system ``M z = -A v_c`` in the free force variables
+``z`` (``A`` stacks the velocity constraints ``n'_k`` / ``v_f_k``, ``G P`` the force columns), which
+is inverted once per contact state (:class:`ForwardModel`), so that a prediction is one small
+matrix product and vectorized sign checks. Singular systems are handled exactly:
+
+* *forces statically indeterminate* (``v_o`` unique, e.g. two sticking contacts): the velocity
+  is checked, and the set of contact forces compatible with Coulomb's law at that velocity is
+  computed (an interval, or a small LP with HiGHS); a representative and the force ranges are
+  returned and the solution is marked ``indeterminate``;
+* *velocity not unique* (e.g. ``n'^T B^-1 e = 0`` for a sliding contact): the solution family is
+  an LP polytope; its velocity and force ranges are returned (``v_o_range``).
+
+Solutions are then grouped by velocity (a solution on the boundary between modes is found by
+several assignments; it is reported once), and every contact's label is derived from the values:
+``lam_n ~ 0`` -> ``separate``; otherwise ``v_f.v_o ~ 0`` -> ``stick``; otherwise ``slide+`` /
+``slide-`` by the sign of the sliding speed. Comparisons are made on the problem scaled to
+``|v_c| = 1`` and ``max(diag B) = 1`` with the relative tolerance ``tol``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import weakref
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError, SolverError
+from .state import ContactState
+
+Array = NDArray[np.float64]
+
+#: Contact-mode labels, indexed by the mode codes used internally.
+MODES: tuple[str, ...] = ("separate", "stick", "slide+", "slide-")
+SEP, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
+
+#: Largest number of simultaneous contacts :func:`predict` accepts (4**K mode assignments).
+MAX_CONTACTS = 4
+
+#: Solutions whose velocities differ by less than ``GROUP_FACTOR * tol`` (scaled) are one solution.
+GROUP_FACTOR = 100.0
+
+
+# --------------------------------------------------------------------------------------------
+# Results
+# --------------------------------------------------------------------------------------------
+
+
+def _floats(a: Array | None) -> Any:
+    """JSON-ready nested list; infinite range ends become ``None``."""
+    if a is None:
+        return None
+    return [_floats(x) if np.ndim(x) else (float(x) if math.isfinite(float(x)) else None) for x in a]
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One quasi-static motion and its contact forces.
+
+    Attributes
+    ----------
+    v_o : array (3,)
+        Velocity of the object ``(v_x, v_y, v_q = rho omega)`` [length/s]. For a velocity family
+        (``v_o_range`` not ``None``) a representative member.
+    modes : tuple of str
+        Per contact, in file order: ``"separate"``, ``"stick"``, ``"slide+"`` or ``"slide-"``,
+        derived from the values (``lam_n ~ 0`` -> separate; ``v_f.v_o ~ 0`` -> stick; else the sign
+        of ``v_f.v_o``).
+    lam_n, lam_t : array (K,)
+        Normal and tangential contact forces [force] (tangential along ``t = (n_y, -n_x)``).
+        When ``indeterminate``, a representative of the solution family.
+    reaction : array (3,)
+        ``sum_k lam_n_k n'_k + lam_t_k v_f_k = B (v_o - v_c)``, the generalized contact force
+        ``(F_x, F_y, tau / rho)`` [force].
+    indeterminate : bool
+        The forces (or the velocity) are not unique: ``lam_n``, ``lam_t`` (and ``v_o``) are a
+        representative member of a convex family, whose ranges are given below.
+    lam_n_range, lam_t_range : array (K, 2) or None
+        ``[min, max]`` of each force over the family (``inf`` for an unbounded end, e.g. the
+        internal squeeze force of a jammed peg); ``None`` when the forces are unique.
+    v_o_range : array (3, 2) or None
+        ``[min, max]`` of each velocity component over the family; ``None`` when ``v_o`` is unique
+        (always, except in degenerate cases such as ``n'^T B^-1 e = 0``).
+    normal_speed : array (K,)
+        ``n'_k . v_o`` [length/s]: zero in contact, positive when separating.
+    sliding_speed : array (K,)
+        ``v_f_k . v_o`` [length/s]: sliding speed of the material point along ``t``.
+    residual : float
+        ``|B (v_c - v_o) + reaction|`` [force] (rounding level).
+    """
+
+    v_o: Array
+    modes: tuple[str, ...]
+    lam_n: Array
+    lam_t: Array
+    reaction: Array
+    indeterminate: bool = False
+    lam_n_range: Array | None = None
+    lam_t_range: Array | None = None
+    v_o_range: Array | None = None
+    normal_speed: Array = field(default_factory=lambda: np.zeros(0))
+    sliding_speed: Array = field(default_factory=lambda: np.zeros(0))
+    residual: float = 0.0
+
+    @property
+    def velocity_unique(self) -> bool:
+        """Whether ``v_o`` is a single velocity (not a velocity family)."""
+        return self.v_o_range is None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: ``v_o``, ``modes``, ``lam_n``, ``lam_t``, ``reaction``, ``indeterminate``,
+        and, for families, ``lam_n_range``, ``lam_t_range``, ``v_o_range`` (``None`` for an
+        unbounded end).
+        """
+        d: dict[str, Any] = {
+            "v_o": _floats(self.v_o),
+            "modes": list(self.modes),
+            "lam_n": _floats(self.lam_n),
+            "lam_t": _floats(self.lam_t),
+            "reaction": _floats(self.reaction),
+            "indeterminate": bool(self.indeterminate),
+        }
+        if self.indeterminate:
+            d["lam_n_range"] = _floats(self.lam_n_range)
+            d["lam_t_range"] = _floats(self.lam_t_range)
+            d["v_o_range"] = _floats(self.v_o_range)
+        return d
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Every motion the forward model admits for one command.
+
+    Attributes
+    ----------
+    status : str
+        ``"unique"`` (one solution with a unique velocity), ``"ambiguous"`` (several solutions,
+        or a continuum of velocities) or ``"none"`` (no quasi-static solution).
+    solutions : tuple of Solution
+        Distinct solutions (distinct velocities); point solutions first, in mode-enumeration
+        order, then velocity families.
+    """
+
+    status: str
+    solutions: tuple[Solution, ...]
+
+    def unique(self) -> Solution:
+        """The single solution.
+
+        Raises
+        ------
+        IllPosedError
+            When the prediction is ``"ambiguous"`` or ``"none"``; the message lists the candidates.
+        """
+        from .errors import IllPosedError
+
+        if self.status == "unique":
+            return self.solutions[0]
+        if self.status == "none":
+            raise IllPosedError("the forward model has no quasi-static solution for this command")
+        desc = "; ".join(f"v_o = {np.array2string(s.v_o, precision=4)} ({', '.join(s.modes)})"
+                         + (" [velocity family]" if s.v_o_range is not None else "") for s in self.solutions)
+        raise IllPosedError(f"the forward model's outcome is ambiguous: {len(self.solutions)} solutions: {desc}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: ``{"status", "solutions": [Solution.to_dict(), ...]}``."""
+        return {"status": self.status, "solutions": [s.to_dict() for s in self.solutions]}
+
+
+# --------------------------------------------------------------------------------------------
+# Small helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _as_velocity(v_c: Any) -> Array:
+    try:
+        v = np.asarray(v_c, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"the commanded velocity must be three numbers (v_x, v_y, v_q), got {v_c!r}") from exc
+    if v.shape != (3,):
+        raise InputError(f"the commanded velocity must have shape (3,) = (v_x, v_y, v_q), got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"the commanded velocity must be finite, got {v.tolist()}")
+    return v
+
+
+def _check_tol(tol: Any) -> float:
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not math.isfinite(tol) or not 0 < tol < 1:
+        raise InputError(f"tol must be a number in (0, 1), got {tol!r}")
+    return float(tol)
+
+
+@cache
+def _tables(K: int) -> tuple[Any, ...]:
+    """Index tables of the ``4**K`` mode assignments (depend on ``K`` only).
+
+    Slots: variable / constraint slot ``2k`` is contact ``k``'s normal (``n'_k`` row, ``lam_n``),
+    slot ``2k + 1`` its tangential one (``v_f_k`` row, ``lam_t``, sticking only). Columns of the
+    universal force matrix: ``4k + (0: n', 1: v_f, 2: n' - mu v_f, 3: n' + mu v_f)``.
+    """
+    codes = np.array(list(itertools.product(range(4), repeat=K)), dtype=np.int64).reshape(4**K, K)
+    nm, D = codes.shape[0], 2 * K
+    used = np.zeros((nm, D), dtype=bool)
+    used[:, 0::2] = codes != SEP
+    used[:, 1::2] = codes == STICK
+    colidx = np.zeros((nm, D), dtype=np.int64)
+    base = 4 * np.arange(K)
+    colidx[:, 0::2] = base + np.array([0, 0, 2, 3])[codes]
+    colidx[:, 1::2] = base + 1
+    size = used.sum(axis=1)
+    sgn = np.array([0.0, 0.0, -1.0, 1.0])[codes]  # lam_t = sgn * mu * lam_n when sliding
+    for a in (codes, used, colidx, size, sgn):
+        a.setflags(write=False)
+    return codes, used, colidx, size, sgn
+
+
+def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
+              slack: Array) -> tuple[Array, Array, Array] | None:
+    """Ranges of ``obj0 + objd @ y`` over ``{y : c0 + Cn @ y >= -slack}``.
+
+    Parameters
+    ----------
+    c0 : array (m,)
+        Constant part of the ``m`` constraints.
+    Cn : array (m, d)
+        Their linear part in the ``d`` free parameters.
+    obj0 : array (p,)
+        Constant part of the ``p`` affine objectives.
+    objd : array (p, d)
+        Their linear part.
+    slack : array (m,)
+        Tolerance of each constraint.
+
+    Returns
+    -------
+    (lo, hi, y) or None
+        ``lo``, ``hi`` shape (p,) (``-inf`` / ``inf`` for unbounded ends) and a representative
+        feasible ``y`` (d,); ``None`` when the polytope is empty. ``d = 1`` is solved exactly,
+        ``d >= 2`` with HiGHS (``scipy.optimize.linprog``).
+    """
+    d = Cn.shape[1]
+    if d == 0:
+        if np.all(c0 >= -slack):
+            return obj0.copy(), obj0.copy(), np.zeros(0)
+        return None
+    if d == 1:
+        a = Cn[:, 0]
+        tiny = 1e-13 * max(1.0, float(np.max(np.abs(a), initial=0.0)))
+        zero = np.abs(a) <= tiny
+        if np.any(c0[zero] < -slack[zero]):
+            return None
+        pos, neg = a > tiny, a < -tiny
+
+        def interval(s: Array) -> tuple[float, float]:
+            lo = float(np.max((-s[pos] - c0[pos]) / a[pos], initial=-np.inf))
+            hi = float(np.min((-s[neg] - c0[neg]) / a[neg], initial=np.inf))
+            return lo, hi
+
+        lo, hi = interval(np.zeros_like(slack))  # exact when non-empty, else within the slack
+        if lo > hi:
+            lo, hi = interval(slack)
+            if lo > hi:
+                return None
+        if math.isfinite(lo) and math.isfinite(hi):
+            y = 0.5 * (lo + hi)
+        elif math.isfinite(lo):
+            y = lo
+        elif math.isfinite(hi):
+            y = hi
+        else:
+            y = 0.0
+        e = objd[:, 0]
+        etiny = 1e-13 * max(1.0, float(np.max(np.abs(e), initial=0.0)))
+        e = np.where(np.abs(e) <= etiny, 0.0, e)
+        with np.errstate(invalid="ignore"):
+            at_lo = np.where(e == 0, obj0, obj0 + e * lo)
+            at_hi = np.where(e == 0, obj0, obj0 + e * hi)
+        return np.minimum(at_lo, at_hi), np.maximum(at_lo, at_hi), np.array([y])
+    exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack))
+    return exact if exact is not None else _polytope_lp(c0, Cn, obj0, objd, slack)
+
+
+def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array,
+                 slack: Array) -> tuple[Array, Array, Array] | None:
+    from scipy.optimize import linprog
+
+    d = Cn.shape[1]
+    A_ub, b_ub = -Cn, c0 + slack
+    bounds = [(None, None)] * d
+    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+
+    def lp(c: Array) -> Any:
+        res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs", options=opts)
+        if res.status not in (0, 2, 3):
+            raise SolverError("highs", f"linprog status {res.status}: {res.message}",
+                              problem={"c": c, "A_ub": A_ub, "b_ub": b_ub}, result=res)
+        return res
+
+    res = lp(np.zeros(d))
+    if res.status == 2:
+        return None
+    if res.status != 0:
+        raise SolverError("highs", f"feasibility LP returned status {res.status}: {res.message}", result=res)
+    pts = [res.x]
+    p = obj0.shape[0]
+    lo, hi = obj0.copy(), obj0.copy()
+    for j in range(p):
+        e = objd[j]
+        if float(np.max(np.abs(e), initial=0.0)) <= 1e-13:
+            continue
+        for sense in (1.0, -1.0):
+            r = lp(sense * e)
+            if r.status == 0:
+                pts.append(r.x)
+                val = obj0[j] + float(e @ r.x)
+                if sense > 0:
+                    lo[j] = val
+                else:
+                    hi[j] = val
+            elif r.status == 3:
+                if sense > 0:
+                    lo[j] = -np.inf
+                else:
+                    hi[j] = np.inf
+            else:  # infeasible after a feasible start: numerical trouble
+                raise SolverError("highs", f"range LP infeasible after a feasible start: {r.message}", result=r)
+    return lo, hi, np.mean(pts, axis=0)
+
+
+# --------------------------------------------------------------------------------------------
+# The model
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Family:
+    """A velocity family of one mode assignment, in scaled units."""
+
+    mode: int
+    v: Array
+    lam: Array
+    lo: Array
+    hi: Array
+    c0: Array
+    Cn: Array
+    slack: Array
+    v0: Array
+    Vd: Array
+
+
+class ForwardModel:
+    """The forward model of one contact state, prepared for many commands.
+
+    Construction validates the state and inverts, once, the linear system of every mode
+    assignment; :meth:`predict` is then a matrix product and sign checks (plus an interval or LP
+    when forces are indeterminate). :func:`predict` keeps the model of the last state it saw.
+
+    Parameters
+    ----------
+    state : ContactState
+        ``K <= 4`` active contacts and the damping ``B`` (3x3, symmetric positive definite).
+    tol : float
+        Relative tolerance of every comparison (scaled to ``|v_c| = 1``, ``max(diag B) = 1``).
+
+    Raises
+    ------
+    InputError
+        More than four contacts, a damping matrix that is not 3x3 finite symmetric positive
+        definite, or non-finite contact data.
+    """
+
+    def __init__(self, state: ContactState, *, tol: float = 1e-9) -> None:
+        self.tol = tol = _check_tol(tol)
+        K = len(state.contacts)
+        if K > MAX_CONTACTS:
+            raise InputError(f"the forward model handles at most {MAX_CONTACTS} contacts, this state has {K}")
+        B = np.asarray(state.damping, dtype=float)
+        if B.shape != (3, 3) or not np.all(np.isfinite(B)):
+            raise InputError(f"the damping matrix must be a finite 3x3 array, got {B!r}")
+        bmax = float(np.max(np.abs(B)))
+        if float(np.max(np.abs(B - B.T))) > 1e-12 * bmax:
+            raise InputError(f"the damping matrix must be symmetric, got {B.tolist()}")
+        m1, m2, m3 = B[0, 0], B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0], float(np.linalg.det(B))
+        if not (m1 > 0 and m2 > 0 and m3 > 0):
+            raise InputError(f"the damping matrix must be positive definite, got {B.tolist()}")
+        self.K = K
+        self.B = B
+        self.beta = beta = float(np.max(np.diag(B)))
+        self.Bh = Bh = B / beta
+        self.Wh = Wh = np.linalg.inv(Bh)
+        N = np.asarray(state.N, dtype=float).reshape(3, K)
+        F = np.asarray(state.F, dtype=float).reshape(3, K)
+        mu = np.asarray(state.mu, dtype=float).reshape(K)
+        if not (np.all(np.isfinite(N)) and np.all(np.isfinite(F)) and np.all(np.isfinite(mu))):
+            raise InputError("the contact data (n', v_f, mu) must be finite")
+        if np.any(mu < 0):
+            raise InputError(f"friction coefficients must be >= 0, got {mu.tolist()}")
+        self.N, self.F, self.mu = N, F, mu
+        if K == 0:
+            return
+        self.nhat = N / np.linalg.norm(N, axis=0)
+        self.fhat = F / np.linalg.norm(F, axis=0)
+        codes, used, colidx, size, sgn = _tables(K)
+        self.codes = codes
+        nm, D = used.shape
+        self.D = D
+        # Universal constraint rows (n'_k, v_f_k) and force columns (n'_k, v_f_k, n'_k -+ mu v_f_k),
+        # normalized: every entry of M is then bounded by |B^-1|, and singularity is judged
+        # against that natural scale (a 1x1 "n'^T B^-1 e = 0" is singular too).
+        Rall = np.empty((D, 3))
+        Rall[0::2] = N.T
+        Rall[1::2] = F.T
+        Rall /= np.linalg.norm(Rall, axis=1)[:, None]
+        Call = np.empty((3, 4 * K))
+        Call[:, 0::4] = N
+        Call[:, 1::4] = F
+        Call[:, 2::4] = N - mu * F
+        Call[:, 3::4] = N + mu * F
+        cnorm = np.linalg.norm(Call, axis=0)
+        Call /= cnorm
+        WC = Wh @ Call
+        Gram = Rall @ WC
+        w = float(np.max(np.abs(Wh).sum(axis=0)))  # |B^-1|_1 (scaled)
+        mask = used[:, :, None] & used[:, None, :]
+        M = np.where(mask, np.moveaxis(Gram[:, colidx], 0, 1), 0.0)
+        ar = np.arange(D)
+        M[:, ar, ar] += (~used) * w
+        # Invert every assignment: batched for those that can be regular (<= 3 velocity
+        # constraints), SVD (pseudo-inverse and null space) for the (near-)singular ones.
+        Pinv = np.zeros((nm, D, D))
+        regular = size <= 3
+        ok = np.zeros(nm, dtype=bool)
+        ri = np.flatnonzero(regular)
+        try:
+            inv = np.linalg.inv(M[ri])
+            good = np.abs(inv).sum(axis=1).max(axis=1) * w * tol < 0.1
+            Pinv[ri[good]] = inv[good]
+            ok[ri[good]] = True
+        except np.linalg.LinAlgError:
+            pass
+        self.null: dict[int, Array] = {}
+        for i in np.flatnonzero(~ok):
+            U, S, Vt = np.linalg.svd(M[i])
+            r = int(np.sum(S > tol * w))
+            Pinv[i] = Vt[:r].T @ (U[:, :r].T / S[:r, None])
+            if r < D:
+                self.null[int(i)] = Vt[r:].T
+        Ru = Rall[None, :, :] * used[:, :, None]
+        Q = -Pinv @ Ru
+        VEL = np.moveaxis(WC[:, colidx], 0, 1) * used[:, None, :]
+        # Forces from the (normalized) variables: lam_n_k = z_2k / |c|, lam_t_k = z_2k+1 / |v_f_k| or
+        # sgn mu lam_n_k.
+        inv_c = 1.0 / cnorm[colidx]
+        P = np.zeros((nm, 2 * K, D))
+        kk = np.arange(K)
+        P[:, kk, 2 * kk] = used[:, 0::2] * inv_c[:, 0::2]
+        P[:, K + kk, 2 * kk + 1] = used[:, 1::2] * inv_c[:, 1::2]
+        P[:, K + kk, 2 * kk] = sgn * mu * inv_c[:, 0::2]
+        self.Q, self.VEL, self.P = Q, VEL, P
+        self.Big = np.concatenate([np.eye(3)[None] + VEL @ Q, P @ Q], axis=1)
+        self.singular = np.zeros(nm, dtype=bool)
+        self.vunique = np.ones(nm, dtype=bool)
+        for j, Nn in self.null.items():
+            self.singular[j] = True
+            vn = VEL[j] @ Nn
+            self.vunique[j] = float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
+
+    # ---------------------------------------------------------------------------------------
+
+    def predict(self, v_c: Any) -> Prediction:
+        """Every quasi-static motion for the commanded velocity ``v_c``.
+
+        Parameters
+        ----------
+        v_c : array_like (3,)
+            Commanded velocity ``(v_x, v_y, v_q)`` [length/s], finite.
+
+        Returns
+        -------
+        Prediction
+
+        Raises
+        ------
+        InputError
+            ``v_c`` is not three finite numbers.
+        """
+        v = _as_velocity(v_c)
+        s = float(np.linalg.norm(v))
+        if s == 0.0:
+            s = 1.0
+        vh = v / s
+        K, tol = self.K, self.tol
+        if K == 0:
+            z = np.zeros(0)
+            free = Solution(v.copy(), (), z, z.copy(), np.zeros(3), normal_speed=z.copy(), sliding_speed=z.copy())
+            return Prediction("unique", (free,))
+        Y = self.Big @ vh
+        V, L = Y[:, :3], Y[:, 3:]
+        gap, slip = V @ self.nhat, V @ self.fhat
+        lam_n, lam_t = L[:, :K], L[:, K:]
+        tv = tol * np.maximum(1.0, np.max(np.abs(V), axis=1))[:, None]
+        tf = tol * np.maximum(1.0, np.max(np.abs(L), axis=1))[:, None]
+        c = self.codes
+        sep, stick = c == SEP, c == STICK
+        eq_ok = np.all((sep | (np.abs(gap) <= tv)) & (~stick | (np.abs(slip) <= tv)), axis=1)
+        vel_ok = np.all((~sep | (gap >= -tv)) & ((c != SLIDE_POS) | (slip >= -tv))
+                        & ((c != SLIDE_NEG) | (slip <= tv)), axis=1)
+        force_ok = np.all((sep | (lam_n >= -tf)) & (~stick | (np.abs(lam_t) <= self.mu * lam_n + tf)), axis=1)
+        point = eq_ok & vel_ok & np.where(self.singular, self.vunique, force_ok)
+        cls = self._classify(gap, slip, tv)
+        exact = ~self.singular & np.all(cls == c, axis=1)
+
+        # Velocity families (degenerate assignments whose velocity is not unique).
+        families: list[_Family] = []
+        extra: list[Array] = []
+        for i in np.flatnonzero(eq_ok & ~self.vunique):
+            fam = self._velocity_family(int(i), vh)
+            if fam is None:
+                continue
+            if isinstance(fam, _Family):
+                families.append(fam)
+            else:
+                extra.append(fam)
+
+        # Group point candidates by velocity. A member: (velocity, forces or None, exact, regular).
+        groups: list[tuple[Array, list[tuple[Array, Array | None, bool, bool]]]] = []
+        cands = [(V[i], L[i] if not self.singular[i] else None, bool(exact[i]), not bool(self.singular[i]))
+                 for i in np.flatnonzero(point)] + [(e, None, False, False) for e in extra]
+        for cand in cands:
+            vi = cand[0]
+            g_tol = GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(vi))))
+            for gv, members in groups:
+                if float(np.max(np.abs(gv - vi))) <= g_tol:
+                    members.append(cand)
+                    break
+            else:
+                groups.append((vi, [cand]))
+
+        sols: list[Solution] = []
+        for _, members in groups:
+            sol = self._group_solution(members, vh, s, v)
+            if sol is None:
+                continue
+            if any(self._in_family(f, sol.v_o / s) for f in families):
+                continue
+            sols.append(sol)
+        fam_sols: list[Solution] = []
+        for f in families:
+            fs = self._family_solution(f, s, v)
+            if any(_same_family(fs, o) for o in fam_sols):
+                continue
+            fam_sols.append(fs)
+        all_sols = tuple(sols + fam_sols)
+        if not all_sols:
+            status = "none"
+        elif len(all_sols) == 1 and not fam_sols:
+            status = "unique"
+        else:
+            status = "ambiguous"
+        return Prediction(status, all_sols)
+
+    # ---------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _classify(gap: Array, slip: Array, tv: Array) -> Array:
+        """Mode of each contact implied by a velocity alone (stick = on the cone's whole range)."""
+        return np.where(gap > tv, SEP, np.where(np.abs(slip) <= tv, STICK, np.where(slip > 0, SLIDE_POS, SLIDE_NEG)))
+
+    def _group_solution(self, members: list[tuple[Array, Array | None, bool, bool]], vh: Array, s: float,
+                        v: Array) -> Solution | None:
+        """The solution of a group of candidates sharing one velocity.
+
+        A regular assignment whose modes are exactly those implied by its velocity has unique
+        forces. Otherwise the forces admissible at the group's velocity are computed.
+        """
+        for Vi, Li, ex, _ in members:
+            if ex and Li is not None:
+                return self._solution(Vi, Li, None, None, s, v)
+        ordered = [m for m in members if m[3]] + [m for m in members if not m[3]]
+        for Vi, Li, _, _ in ordered:
+            ff = self._force_family(Vi, vh)
+            if ff is not None:
+                lam, rng = ff
+                return self._solution(Vi, lam, rng, None, s, v)
+            if Li is not None:  # a valid regular assignment: keep it (tolerance corner case)
+                return self._solution(Vi, Li, None, None, s, v)
+        return None
+
+    def _force_family(self, V: Array, vh: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
+        """Every contact force compatible with Coulomb's law at velocity ``V`` (scaled units).
+
+        Each contact's admissible set follows from ``V``: separating -> zero; sliding -> the cone
+        edge opposing the slip; touching without slip -> the whole cone. The balance
+        ``G lam = B (V - v_c)`` restricted to those sets is solved; a null space gives a family.
+
+        Returns
+        -------
+        (lam, ranges) or None
+            ``lam`` (2K,) ``[lam_n, lam_t]``; ``ranges = (lo, hi)`` (each (2K,)) when the family
+            is more than a point, else ``None``; ``None`` when no admissible force balances.
+        """
+        K, tol = self.K, self.tol
+        tv = tol * max(1.0, float(np.max(np.abs(V))))
+        gap, slip = V @ self.nhat, V @ self.fhat
+        cls = self._classify(gap, slip, np.full(K, tv))
+        cols: list[Array] = []
+        prow: list[tuple[int, int, float]] = []  # (lam index, variable, coefficient)
+        crow: list[tuple[int, float, int, float]] = []  # (var a, coef a, var b, coef b)
+        m = 0
+        for k in range(K):
+            ck = int(cls[k])
+            if ck == SEP:
+                continue
+            if ck == STICK:
+                cols += [self.N[:, k], self.F[:, k]]
+                prow += [(k, m, 1.0), (K + k, m + 1, 1.0)]
+                crow += [(m, 1.0, m, 0.0), (m, self.mu[k], m + 1, -1.0), (m, self.mu[k], m + 1, 1.0)]
+                m += 2
+            else:
+                sg = -1.0 if ck == SLIDE_POS else 1.0
+                cols.append(self.N[:, k] + sg * self.mu[k] * self.F[:, k])
+                prow += [(k, m, 1.0), (K + k, m, sg * self.mu[k])]
+                crow.append((m, 1.0, m, 0.0))
+                m += 1
+        g = self.Bh @ (V - vh)
+        gs = max(1.0, float(np.linalg.norm(g)))
+        if m == 0:
+            if float(np.linalg.norm(g)) <= 10 * tol * gs:
+                return np.zeros(2 * K), None
+            return None
+        H = np.stack(cols, axis=1)
+        U, S, Vt = np.linalg.svd(H)
+        r = int(np.sum(S > tol * S[0])) if S[0] > 0 else 0
+        z0 = Vt[:r].T @ ((U[:, :r].T @ g) / S[:r])
+        if float(np.linalg.norm(H @ z0 - g)) > 10 * tol * gs:
+            return None
+        Nn = Vt[r:].T
+        P = np.zeros((2 * K, m))
+        for li, var, coef in prow:
+            P[li, var] += coef
+        C = np.zeros((len(crow), m))
+        for row, (a, ca, b, cb) in enumerate(crow):
+            C[row, a] += ca
+            C[row, b] += cb
+        sf = max(1.0, float(np.max(np.abs(z0))))
+        res = _polytope(C @ z0, C @ Nn, P @ z0, P @ Nn, np.full(len(crow), tol * sf))
+        if res is None:
+            return None
+        lo, hi, y = res
+        lam = P @ (z0 + Nn @ y)
+        width = float(np.max(hi - lo)) if lo.size else 0.0
+        if width > GROUP_FACTOR * tol * sf:
+            return lam, (lo, hi)
+        return lam, None
+
+    def _velocity_family(self, i: int, vh: Array) -> _Family | Array | None:
+        """The solution polytope of a singular assignment whose velocity is not unique.
+
+        Returns a :class:`_Family`, or the single velocity when the polytope pins it, or ``None``.
+        """
+        K, tol = self.K, self.tol
+        code = self.codes[i]
+        Nn = self.null[i]
+        z0 = self.Q[i] @ vh
+        VEL, P = self.VEL[i], self.P[i]
+        v0, Vd = vh + VEL @ z0, VEL @ Nn
+        l0, Ld = P @ z0, P @ Nn
+        sv = max(1.0, float(np.max(np.abs(v0))))
+        sf = max(1.0, float(np.max(np.abs(l0))))
+        c0: list[float] = []
+        rows: list[Array] = []
+        slack: list[float] = []
+
+        def add(a: float, row: Array, t: float) -> None:
+            c0.append(a)
+            rows.append(row)
+            slack.append(t)
+
+        for k in range(K):
+            ck = int(code[k])
+            nk, fk = self.nhat[:, k], self.fhat[:, k]
+            if ck == SEP:
+                add(float(nk @ v0), nk @ Vd, tol * sv)
+                continue
+            add(float(l0[k]), Ld[k], tol * sf)
+            if ck == STICK:
+                mk = float(self.mu[k])
+                add(mk * l0[k] - l0[K + k], mk * Ld[k] - Ld[K + k], tol * sf)
+                add(mk * l0[k] + l0[K + k], mk * Ld[k] + Ld[K + k], tol * sf)
+            elif ck == SLIDE_POS:
+                add(float(fk @ v0), fk @ Vd, tol * sv)
+            else:
+                add(-float(fk @ v0), -(fk @ Vd), tol * sv)
+        c0a, Cn, sl = np.array(c0), np.array(rows).reshape(len(rows), Nn.shape[1]), np.array(slack)
+        res = _polytope(c0a, Cn, np.concatenate([v0, l0]), np.vstack([Vd, Ld]), sl)
+        if res is None:
+            return None
+        lo, hi, y = res
+        vv, ll = v0 + Vd @ y, l0 + Ld @ y
+        if float(np.max(hi[:3] - lo[:3])) <= GROUP_FACTOR * tol * sv:
+            return vv
+        return _Family(i, vv, ll, lo, hi, c0a, Cn, sl, v0, Vd)
+
+    def _in_family(self, f: _Family, V: Array) -> bool:
+        """Whether scaled velocity ``V`` belongs to the velocity family ``f``."""
+        t = GROUP_FACTOR * self.tol * max(1.0, float(np.max(np.abs(V))))
+        d = V - f.v0
+        # |v0 + Vd y - V| <= t:  (Vd y - d >= -t) and (d - Vd y >= -t)
+        c0 = np.concatenate([f.c0, -d, d])
+        Cn = np.vstack([f.Cn, f.Vd, -f.Vd])
+        sl = np.concatenate([f.slack, np.full(6, t)])
+        return _polytope(c0, Cn, np.zeros(0), np.zeros((0, Cn.shape[1])), sl) is not None
+
+    def _solution(self, V: Array, lam: Array, rng: tuple[Array, Array] | None, vrng: tuple[Array, Array] | None,
+                  s: float, v: Array) -> Solution:
+        """A :class:`Solution` in physical units from scaled velocity and forces."""
+        K, tol = self.K, self.tol
+        fs = self.beta * s
+        v_o = V * s
+        ln, lt = lam[:K] * fs, lam[K:] * fs
+        reaction = self.N @ ln + self.F @ lt
+        tv = tol * max(1.0, float(np.max(np.abs(V))))
+        tf = tol * max(1.0, float(np.max(np.abs(lam))))
+        slip = V @ self.fhat
+        modes = tuple("separate" if lam[k] <= tf else "stick" if abs(slip[k]) <= tv
+                      else "slide+" if slip[k] > 0 else "slide-" for k in range(K))
+        resid = float(np.linalg.norm(self.B @ (v - v_o) + reaction))
+        lam_n_range = lam_t_range = v_o_range = None
+        if rng is not None:
+            lo, hi = rng
+            lam_n_range = np.stack([lo[:K], hi[:K]], axis=1) * fs
+            lam_t_range = np.stack([lo[K:], hi[K:]], axis=1) * fs
+        if vrng is not None:
+            v_o_range = np.stack(vrng, axis=1) * s
+        return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
+                        v_o_range, self.N.T @ v_o, self.F.T @ v_o, resid)
+
+    def _family_solution(self, f: _Family, s: float, v: Array) -> Solution:
+        lo, hi = f.lo, f.hi
+        return self._solution(f.v, f.lam, (lo[3:], hi[3:]), (lo[:3], hi[:3]), s, v)
+
+
+def _same_family(a: Solution, b: Solution) -> bool:
+    def close(x: Array | None, y: Array | None) -> bool:
+        if x is None or y is None:
+            return x is y
+        with np.errstate(invalid="ignore"):
+            return bool(np.all((x == y) | (np.abs(x - y) <= 1e-7 * (1.0 + np.abs(x)))))
+
+    return close(a.v_o_range, b.v_o_range) and close(a.lam_n_range, b.lam_n_range) and close(a.lam_t_range,
+                                                                                             b.lam_t_range)
+
+
+# --------------------------------------------------------------------------------------------
+# Public entry point with a one-state cache
+# --------------------------------------------------------------------------------------------
+
+_last: list[Any] = [None, None, None, None]  # weakref(state), tol, damping bytes, model
+
+
+def forward_model(state: ContactState, *, tol: float = 1e-9) -> ForwardModel:
+    """The :class:`ForwardModel` of ``state``, reused when ``state`` is the last one seen.
+
+    States are treated as immutable (they are frozen dataclasses); the damping matrix is
+    compared by value as a safeguard.
+    """
+    ref, t, bb, model = _last
+    damping = np.asarray(state.damping)
+    key = damping.tobytes()
+    if ref is not None and ref() is state and t == tol and bb == key:
+        return model
+    model = ForwardModel(state, tol=tol)
+    try:
+        _last[:] = [weakref.ref(state), tol, key, model]
+    except TypeError:  # not weak-referenceable: do not cache
+        pass
+    return model
+
+
+def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9) -> Prediction:
+    """Every quasi-static motion of the object under damping control for command ``v_c``.
+
+    Solves ``B (v_c - v_o) + sum_k (lam_n_k n'_k + lam_t_k v_f_k) = 0`` with exact Coulomb friction
+    at every contact (separate / stick / slide+ / slide-, see the module docstring) by enumerating
+    the ``4**K`` mode assignments.
+
+    Parameters
+    ----------
+    state : ContactState
+        Active contacts (``0 <= K <= 4``) with ``n'``, ``v_f``, ``mu``, and the damping ``B`` (3x3 SPD).
+    v_c : array_like (3,)
+        Commanded velocity ``(v_x, v_y, v_q)`` in generalized coordinates [length/s].
+    tol : float
+        Relative tolerance (default ``1e-9``) of the sign and equality tests, applied to the
+        problem scaled to ``|v_c| = 1`` and ``max(diag B) = 1``.
+
+    Returns
+    -------
+    Prediction
+        ``status`` ``"unique"``, ``"ambiguous"`` or ``"none"`` and the distinct solutions.
+
+    Raises
+    ------
+    InputError
+        ``v_c`` is not three finite numbers, ``tol`` is not in ``(0, 1)``, or the state is
+        invalid (more than four contacts, damping not SPD, non-finite data).
+
+    Examples
+    --------
+    >>> from synth import load_problem
+    >>> from synth.state import contact_state
+    >>> st = contact_state(load_problem("problems/box-on-table.toml"))  # doctest: +SKIP
+    >>> predict(st, [1.0, -0.5, 0.0]).status  # doctest: +SKIP
+    'unique'
+    """
+    return forward_model(state, tol=tol).predict(v_c)

@@ -1,0 +1,137 @@
+"""Pictures: contact situations and simulated paths in the physical plane (matplotlib, Agg).
+
+Imported lazily: ``import synth`` does not import matplotlib.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .contact import contact_geometries
+from .problem import Pose, Problem
+
+if TYPE_CHECKING:
+    from .simulate import SimulationResult
+
+
+def _mpl() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _draw_scene(ax: Any, problem: Problem) -> None:
+    from matplotlib.patches import Polygon as MplPolygon
+
+    for f in problem.fixed:
+        ax.add_patch(MplPolygon(f.vertices, closed=True, facecolor="#bbbbbb", edgecolor="#444444", lw=1.0))
+
+
+def _draw_mobile(ax: Any, problem: Problem, pose: Pose, **kw: Any) -> None:
+    from matplotlib.patches import Polygon as MplPolygon
+
+    v = problem.mobile.transformed(pose.x, pose.y, pose.phi)
+    ax.add_patch(MplPolygon(v, closed=True, **kw))
+
+
+def _limits(ax: Any, problem: Problem, poses: list[Pose]) -> None:
+    pts = [problem.mobile.transformed(p.x, p.y, p.phi) for p in poses]
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    pad = 0.6 * problem.size
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+
+
+def draw_contact_situation(problem: Problem, path: str | Path | None = None, *, ax: Any = None,
+                           pose: Pose | None = None) -> Any:
+    """Polygons, contact points, normals and Coulomb cones at ``pose`` (default: the start).
+
+    Saves to ``path`` (PNG or SVG) when given; returns the figure.
+    """
+    plt = _mpl()
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5, 4), dpi=110)
+    pose = problem.start if pose is None else pose
+    _draw_scene(ax, problem)
+    _draw_mobile(ax, problem, pose, facecolor="#9ecae1", edgecolor="#08519c", lw=1.2)
+    _draw_mobile(ax, problem, problem.goal, facecolor="none", edgecolor="#31a354", lw=1.0, ls="--")
+    L = 0.35 * problem.size
+    for k, g in enumerate(contact_geometries(problem, pose)):
+        c, n, t = g.c, g.n, g.t
+        ax.plot(*c, "o", color="#d62728", ms=4)
+        ax.annotate("", xy=c + L * n, xytext=c, arrowprops={"arrowstyle": "->", "color": "#d62728"})
+        for s in (1, -1):
+            e = n + s * g.mu * t
+            e = e / np.linalg.norm(e)
+            ax.plot([c[0], c[0] + L * e[0]], [c[1], c[1] + L * e[1]], color="#ff7f0e", lw=0.9)
+        ax.text(*(c + 0.5 * L * n + 0.1 * L * t), f"{k}", color="#d62728", fontsize=8)
+    ax.plot(pose.x, pose.y, "+", color="#08519c")
+    _limits(ax, problem, [pose, problem.goal])
+    ax.set_title(f"{problem.name}: start (blue), goal (green, dashed)", fontsize=9)
+    if fig is not None and path is not None:
+        fig.tight_layout()
+        fig.savefig(path)
+        plt.close(fig)
+    return fig
+
+
+def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path | None = None, *,
+                    ax: Any = None, n_poses: int = 8) -> Any:
+    """Fixed polygons, the mobile polygon at poses along the path, the reference-point path and the
+    contact forces. Saves to ``path`` (PNG or SVG) when given; returns the figure."""
+    plt = _mpl()
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+    _draw_scene(ax, problem)
+    steps = result.steps
+    poses = [s.pose for s in steps] + [result.final_pose]
+    idx = sorted(set(np.linspace(0, len(poses) - 1, min(n_poses, len(poses))).astype(int).tolist()))
+    for j, i in enumerate(idx):
+        a = 0.15 + 0.6 * j / max(1, len(idx) - 1)
+        _draw_mobile(ax, problem, poses[i], facecolor=(0.2, 0.4, 0.8, a * 0.5), edgecolor=(0.03, 0.3, 0.6, a),
+                     lw=0.8)
+    _draw_mobile(ax, problem, problem.goal, facecolor="none", edgecolor="#31a354", lw=1.0, ls="--")
+    xy = np.array([[p.x, p.y] for p in poses])
+    ax.plot(xy[:, 0], xy[:, 1], "-", color="#08519c", lw=1.0)
+    scale = 0.3 * problem.size / max(1e-300, max((max(s.lam_n, default=0.0) for s in steps), default=0.0) or 1.0)
+    from .contact import contact_geometry
+    from .simulate import _key
+
+    for i in idx[:-1] if len(idx) > 1 else idx:
+        if i >= len(steps):
+            continue
+        s = steps[i]
+        for key, ln, lt in zip(s.contacts, s.lam_n, s.lam_t, strict=True):
+            spec = next(c for c in _all_specs(problem, s.pose) if _key(c) == key)
+            g = contact_geometry(problem, spec, s.pose)
+            f = ln * g.n + lt * g.t
+            if float(np.linalg.norm(f)) > 0:
+                ax.annotate("", xy=g.c + scale * f, xytext=g.c,
+                            arrowprops={"arrowstyle": "->", "color": "#d62728", "lw": 1.0})
+    _limits(ax, problem, poses + [problem.goal])
+    ok = "reached the goal" if result.reached_goal else f"stopped: {result.reason}"
+    ax.set_title(f"{problem.name} ({result.method}): {ok}, error {result.final_error:.2g}", fontsize=9)
+    if fig is not None and path is not None:
+        fig.tight_layout()
+        fig.savefig(path)
+        plt.close(fig)
+    return fig
+
+
+def _all_specs(problem: Problem, pose: Pose) -> list[Any]:
+    from .detect import detect_contacts
+
+    return detect_contacts(problem.mobile, problem.fixed, pose, 10 * problem.tol, problem.mu, problem.rho)
+
+
+__all__ = ["draw_contact_situation", "draw_simulation"]

@@ -1,0 +1,90 @@
+"""Scenarios of the uncertainty set: perturbed contact geometries.
+
+A scenario assigns every contact a friction coefficient from the ``mu`` interval, a rotation
+``theta`` of its normal (``|theta| <= normal_angle`` [rad]) and a displacement ``delta`` of its
+contact point along the contact tangent ``t = (n_y, -n_x)`` (``|delta| <= position`` [length]).
+The friction coefficient is common to all contacts (one interval for the problem); angle and
+position errors are independent per contact.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .contact import ContactGeometry
+from .problem import Uncertainty
+from .state import ContactState
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One point of the uncertainty set: ``mu`` (None: each contact's nominal), and per contact
+    ``theta`` [rad] and ``delta`` [length]."""
+
+    mu: float | None
+    theta: tuple[float, ...]
+    delta: tuple[float, ...]
+
+    @property
+    def is_nominal(self) -> bool:
+        """Whether nothing is perturbed."""
+        return self.mu is None and not any(self.theta) and not any(self.delta)
+
+
+def perturb_contact(g: ContactGeometry, theta: float, delta: float, mu: float | None) -> ContactGeometry:
+    """The contact with its normal rotated by ``theta``, its point moved by ``delta`` along ``t``
+    and friction ``mu`` (``None`` keeps it)."""
+    if theta == 0.0 and delta == 0.0 and mu is None:
+        return g
+    c, s = math.cos(theta), math.sin(theta)
+    n = np.array([c * g.n[0] - s * g.n[1], s * g.n[0] + c * g.n[1]])
+    cp = g.c + delta * g.t
+    p = g.c + g.r
+    return replace(g, n=n, psi=math.atan2(n[1], n[0]), c=cp, r=p - cp, mu=g.mu if mu is None else mu)
+
+
+def perturb_state(state: ContactState, sc: Scenario) -> ContactState:
+    """The contact state under scenario ``sc``."""
+    gs = tuple(perturb_contact(g, sc.theta[k], sc.delta[k], sc.mu) for k, g in enumerate(state.contacts))
+    return replace(state, contacts=gs)
+
+
+def vertex_scenarios(u: Uncertainty | None, n_contacts: int) -> list[Scenario]:
+    """The nominal scenario followed by every vertex of the uncertainty box.
+
+    With ``m`` uncertain parameters (the ``mu`` interval counts once, angle and position once per
+    contact) there are ``1 + 2**m`` scenarios.
+    """
+    nominal = Scenario(None, (0.0,) * n_contacts, (0.0,) * n_contacts)
+    if u is None:
+        return [nominal]
+    mus: list[float | None] = list(u.mu) if u.mu is not None and u.mu[0] < u.mu[1] else [None]
+    th = [-u.normal_angle, u.normal_angle] if u.normal_angle > 0 else [0.0]
+    de = [-u.position, u.position] if u.position > 0 else [0.0]
+    out = [nominal]
+    for mu in mus:
+        for thetas in itertools.product(th, repeat=n_contacts):
+            for deltas in itertools.product(de, repeat=n_contacts):
+                sc = Scenario(mu, tuple(thetas), tuple(deltas))
+                if not sc.is_nominal:
+                    out.append(sc)
+    return out
+
+
+def sample_scenarios(u: Uncertainty | None, n_contacts: int, n: int, rng: np.random.Generator) -> list[Scenario]:
+    """``n`` scenarios drawn uniformly from the uncertainty box."""
+    out = []
+    for _ in range(n):
+        mu = None if u is None or u.mu is None else float(rng.uniform(u.mu[0], u.mu[1]))
+        a = 0.0 if u is None else u.normal_angle
+        d = 0.0 if u is None else u.position
+        out.append(Scenario(mu, tuple(float(x) for x in rng.uniform(-a, a, n_contacts)),
+                            tuple(float(x) for x in rng.uniform(-d, d, n_contacts))))
+    return out

@@ -1,0 +1,304 @@
+"""Closed-loop simulation of a compliant motion, judged by the forward model.
+
+At every control step: detect the active contacts from the geometry, compute the command for
+the desired contacts (closed form, QP, or a constant ``v_c``), solve the forward model with
+*all* active contacts, integrate ``p += v_o dt`` in ``(x, y, q)``, project back onto the
+maintained contacts (Newton on their exact gaps) and, if a new contact was hit, shorten the step
+to the moment of impact (bisection on the penetration depth).
+
+Ambiguity rule: when the forward model has several solutions, the simulator takes the
+*pessimistic* one, the solution with the smallest ``|v_o|`` (a jam, if there is one): a plan
+must not rely on the lucky outcome. ``ambiguity="desired"`` takes the solution in the desired
+modes when there is one instead. Every ambiguous step is counted in the result.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .closed_form import closed_form_from_state
+from .contact import contact_geometry
+from .detect import detect_contacts
+from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
+from .forward import predict
+from .polygon import point_depth
+from .problem import ContactSpec, Pose, Problem
+from .progress import Progress
+from .state import ContactState
+
+Array = NDArray[np.float64]
+
+StopReason = Literal["goal", "lost-contact", "jammed", "step-limit", "no-solution", "ill-posed"]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One control step: time [s], pose, command, motion, active contacts, modes and forces."""
+
+    t: float
+    pose: Pose
+    v_c: Array
+    v_o: Array
+    contacts: tuple[str, ...]
+    modes: tuple[str, ...]
+    lam_n: tuple[float, ...]
+    lam_t: tuple[float, ...]
+    ambiguous: bool
+    penetration: float
+
+
+@dataclass
+class SimulationResult:
+    """Outcome of :func:`simulate`.
+
+    Attributes
+    ----------
+    reason : str
+        Why it stopped: ``goal``, ``lost-contact``, ``jammed``, ``step-limit``, ``no-solution``
+        or ``ill-posed``.
+    message : str
+        Details.
+    steps : list of Step
+    final_pose : Pose
+    final_error : float
+        ``|p - p2|`` in ``(x, y, q)`` at the end [length].
+    max_penetration : float
+        Largest depth of a vertex inside the other object over the run [length].
+    ambiguous_steps : int
+    """
+
+    reason: str
+    message: str
+    steps: list[Step]
+    final_pose: Pose
+    final_error: float
+    max_penetration: float
+    ambiguous_steps: int
+    method: str
+    size: float
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def reached_goal(self) -> bool:
+        """Whether the run stopped at the goal."""
+        return self.reason == "goal"
+
+    def mode_history(self) -> list[tuple[int, tuple[str, ...], tuple[str, ...]]]:
+        """Runs of equal (contacts, modes): ``(first step, contacts, modes)``."""
+        out: list[tuple[int, tuple[str, ...], tuple[str, ...]]] = []
+        for i, s in enumerate(self.steps):
+            if not out or out[-1][1:] != (s.contacts, s.modes):
+                out.append((i, s.contacts, s.modes))
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        return {"method": self.method, "reason": self.reason, "message": self.message,
+                "reached_goal": self.reached_goal, "steps": len(self.steps), "final_error": self.final_error,
+                "final_pose": [self.final_pose.x, self.final_pose.y, self.final_pose.phi],
+                "max_penetration": self.max_penetration,
+                "max_penetration_relative": self.max_penetration / self.size,
+                "ambiguous_steps": self.ambiguous_steps,
+                "modes": [{"step": i, "contacts": list(c), "modes": list(m)} for i, c, m in self.mode_history()]}
+
+    def write_csv(self, path: str | Path) -> None:
+        """Trajectory as CSV: one row per step."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t", "x", "y", "phi", "vc_x", "vc_y", "vc_q", "vo_x", "vo_y", "vo_q", "contacts", "modes",
+                        "lam_n", "lam_t", "ambiguous", "penetration"])
+            for s in self.steps:
+                w.writerow([f"{s.t:.9g}", f"{s.pose.x:.12g}", f"{s.pose.y:.12g}", f"{s.pose.phi:.12g}",
+                            *(f"{v:.9g}" for v in s.v_c), *(f"{v:.9g}" for v in s.v_o), ";".join(s.contacts),
+                            ";".join(s.modes), ";".join(f"{v:.6g}" for v in s.lam_n),
+                            ";".join(f"{v:.6g}" for v in s.lam_t), int(s.ambiguous), f"{s.penetration:.3g}"])
+
+    def write_jsonl(self, path: str | Path) -> None:
+        """Trajectory as JSON lines."""
+        with open(path, "w") as fh:
+            for s in self.steps:
+                fh.write(json.dumps({"t": s.t, "pose": [s.pose.x, s.pose.y, s.pose.phi], "v_c": list(map(float, s.v_c)),
+                                     "v_o": list(map(float, s.v_o)), "contacts": list(s.contacts),
+                                     "modes": list(s.modes), "lam_n": list(s.lam_n), "lam_t": list(s.lam_t),
+                                     "ambiguous": s.ambiguous}) + "\n")
+
+
+def _key(c: ContactSpec) -> str:
+    return f"{c.type}{c.mobile_index}/{c.fixed}.{c.fixed_index}"
+
+
+def penetration_depth(problem: Problem, pose: Pose) -> float:
+    """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length]."""
+    world = problem.mobile.transformed(pose.x, pose.y, pose.phi)
+    worst = 0.0
+    for f in problem.fixed:
+        for v in world:
+            worst = max(worst, point_depth(f.vertices, v))
+        for v in f.vertices:
+            worst = max(worst, point_depth(world, v))
+    return worst
+
+
+def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
+    """Newton projection of ``p = (x, y, q)`` onto ``g_k = 0`` for the given contacts (min-norm steps)."""
+    rho = problem.rho
+    for _ in range(8):
+        pose = Pose.from_generalized(p, rho)
+        gs = [contact_geometry(problem, s, pose) for s in specs]
+        r = np.array([g.gap for g in gs])
+        if np.max(np.abs(r)) <= 1e-13 * problem.size:
+            break
+        J = np.array([g.n_prime for g in gs])
+        p = p - np.linalg.lstsq(J, r, rcond=None)[0]
+    return p
+
+
+def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None = None, dt: float | None = None,
+             max_steps: int | None = None, goal_tol: float | None = None, solver: str | None = None,
+             ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None) -> SimulationResult:
+    """Execute the compliant motion of ``problem`` from its start toward its goal.
+
+    Parameters
+    ----------
+    problem : Problem
+    method : str
+        ``"closed-form"``, ``"qp"`` or ``"constant"`` (then ``v_c`` is required).
+    v_c : array (3,), optional
+        Constant command for ``method="constant"`` [length/s].
+    dt : float, optional
+        Control period [s]; default ``0.01 * size / speed``.
+    max_steps : int, optional
+        Default: 20 times the steps needed at full speed, plus 200.
+    goal_tol : float, optional
+        Stop when ``|p - p2| <= goal_tol`` [length]; default ``1e-3 * size``.
+    ambiguity : str
+        ``"pessimistic"`` (default) or ``"desired"``; see the module docstring.
+    start : Pose, optional
+        Start pose (default the problem's), e.g. a perturbed one for Monte Carlo.
+    """
+    if method not in ("closed-form", "qp", "constant"):
+        raise ValueError(f"method must be 'closed-form', 'qp' or 'constant', got {method!r}")
+    if method == "constant" and v_c is None:
+        raise ValueError("method='constant' needs v_c")
+    size = problem.size
+    cmd = problem.command
+    dt = 0.01 * size / cmd.speed if dt is None else dt
+    p2 = problem.p2
+    pose = problem.start if start is None else start
+    p = pose.generalized(problem.rho)
+    dist0 = float(np.linalg.norm(p2 - p))
+    max_steps = int(20 * dist0 / (cmd.speed * dt)) + 200 if max_steps is None else max_steps
+    goal_tol = 1e-3 * size if goal_tol is None else goal_tol
+    desired = list(problem.contacts)
+    desired_keys = {c.key() for c in desired}
+    mu_of = {c.key(): c.mu for c in desired}
+    tol = problem.tol
+    steps: list[Step] = []
+    t = 0.0
+    max_pen = 0.0
+    n_amb = 0
+    reason, message = "step-limit", f"stopped after {max_steps} steps"
+    with Progress(max_steps, f"simulate {problem.name}", enabled=progress) as bar:
+        for i in range(max_steps):
+            bar.update(i)
+            pose = Pose.from_generalized(p, problem.rho)
+            err = float(np.linalg.norm(p2 - p))
+            if err <= goal_tol:
+                reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
+                break
+            found = detect_contacts(problem.mobile, problem.fixed, pose, 10 * tol, problem.mu, problem.rho)
+            found = [ContactSpec(c.type, c.mobile_index, c.fixed, c.fixed_index, mu_of.get(c.key(), c.mu))
+                     for c in found]
+            keys = {c.key() for c in found}
+            lost = desired_keys - keys
+            if lost:
+                names = ", ".join(sorted(_key(c) for c in desired if c.key() in lost))
+                reason, message = "lost-contact", f"desired contact(s) {names} lost at step {i}"
+                break
+            active = tuple(found)
+            state = ContactState(tuple(contact_geometry(problem, c, pose) for c in active), problem.damping,
+                                 pose, problem.rho)
+            dstate = ContactState(tuple(contact_geometry(problem, c, pose) for c in desired), problem.damping,
+                                  pose, problem.rho)
+            try:
+                if method == "constant":
+                    assert v_c is not None
+                    u = np.asarray(v_c, dtype=float)
+                    dmodes: tuple[str, ...] = ()
+                elif method == "closed-form":
+                    c = closed_form_from_state(dstate, p2, cmd.speed, cmd.push, cmd.beta, tol=goal_tol * 1e-3,
+                                               predict=False)
+                    u, dmodes = c.v_c, c.desired_modes
+                else:
+                    from .synthesize import synthesize_from_state
+
+                    c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
+                                              uncertainty=None, solver=solver, tol=goal_tol * 1e-3, predict=False)
+                    u, dmodes = c.v_c, c.desired_modes
+            except (IllPosedError, InfeasibleError, SolverError) as exc:
+                reason, message = "ill-posed", f"no command at step {i}: {exc}"
+                break
+            pred = predict(state, u)
+            if not pred.solutions:
+                reason, message = "no-solution", f"the forward model has no solution at step {i}"
+                break
+            sols = list(pred.solutions)
+            amb = len(sols) > 1
+            n_amb += int(amb)
+            sol = min(sols, key=lambda s: float(np.linalg.norm(s.v_o)))
+            if amb and ambiguity == "desired" and dmodes:
+                idx = [active.index(c) if c in active else -1 for c in desired]
+                for s in sols:
+                    if all(j >= 0 and s.modes[j] == m for j, m in zip(idx, dmodes, strict=True)):
+                        sol = s
+                        break
+            v_o = np.asarray(sol.v_o, dtype=float)
+            h = min(dt, err / max(float(np.linalg.norm(v_o)), 1e-300))
+            steps.append(Step(t, pose, u, v_o, tuple(_key(c) for c in active), tuple(sol.modes),
+                              tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
+                              penetration_depth(problem, pose)))
+            if float(np.linalg.norm(v_o)) <= 1e-9 * cmd.speed:
+                reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
+                break
+            keep = [c for c, m in zip(active, sol.modes, strict=True) if m != "separate"]
+
+            def advance(frac: float, p: Array = p, v_o: Array = v_o, keep: list[ContactSpec] = keep,
+                        h: float = h) -> Array:
+                q = p + frac * h * v_o
+                return _project(problem, keep, q) if keep else q
+
+            p_new = advance(1.0)
+            pen = penetration_depth(problem, Pose.from_generalized(p_new, problem.rho))
+            if pen > 0.5 * tol:
+                lo, hi = 0.0, 1.0
+                for _ in range(40):
+                    mid = 0.5 * (lo + hi)
+                    if penetration_depth(problem, Pose.from_generalized(advance(mid), problem.rho)) > 0.5 * tol:
+                        hi = mid
+                    else:
+                        lo = mid
+                p_new = advance(lo)
+                h *= lo
+                pen = penetration_depth(problem, Pose.from_generalized(p_new, problem.rho))
+            max_pen = max(max_pen, pen)
+            p = p_new
+            t += h
+    final = Pose.from_generalized(p, problem.rho)
+    return SimulationResult(reason, message, steps, final, float(np.linalg.norm(p2 - p)), max_pen, n_amb, method,
+                            size)
+
+
+def simulate_safely(problem: Problem, method: str, **kw: Any) -> SimulationResult:
+    """:func:`simulate`, with synth errors turned into an ``ill-posed`` result."""
+    try:
+        return simulate(problem, method, **kw)
+    except SynthError as exc:
+        return SimulationResult("ill-posed", str(exc), [], problem.start, math.nan, 0.0, 0, method, problem.size)

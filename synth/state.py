@@ -1,0 +1,60 @@
+"""The contact state: what the forward model and the commands need at one configuration."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .contact import ContactGeometry, contact_geometry
+from .problem import ContactSpec, Pose, Problem
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ContactState:
+    """Active basic contacts at one configuration, with the damping matrix.
+
+    Attributes
+    ----------
+    contacts : tuple of ContactGeometry
+        The active contacts, in problem order.
+    damping : array, shape (3, 3)
+        ``B``, symmetric positive definite, generalized coordinates.
+    pose : Pose
+        The configuration.
+    rho : float
+        Radius of gyration [length].
+    """
+
+    contacts: tuple[ContactGeometry, ...]
+    damping: Array
+    pose: Pose
+    rho: float
+
+    @property
+    def N(self) -> Array:
+        """Generalized normals ``n'_k`` as columns, shape ``(3, k)``."""
+        return np.array([g.n_prime for g in self.contacts]).reshape(-1, 3).T
+
+    @property
+    def F(self) -> Array:
+        """Generalized friction vectors ``v_f_k`` as columns, shape ``(3, k)``."""
+        return np.array([g.v_f for g in self.contacts]).reshape(-1, 3).T
+
+    @property
+    def mu(self) -> Array:
+        """Friction coefficients, shape ``(k,)``."""
+        return np.array([g.mu for g in self.contacts], dtype=float)
+
+
+def contact_state(problem: Problem, pose: Pose | None = None,
+                  contacts: tuple[ContactSpec, ...] | None = None) -> ContactState:
+    """The :class:`ContactState` of ``problem`` at ``pose`` (default: the start) with ``contacts``
+    (default: the problem's contacts)."""
+    pose = problem.start if pose is None else pose
+    specs = problem.contacts if contacts is None else contacts
+    gs = tuple(contact_geometry(problem, s, pose) for s in specs)
+    return ContactState(gs, problem.damping, pose, problem.rho)

@@ -1,0 +1,1 @@
+"""Tests of synth (a package, so that test modules can share ``tests.strategies``)."""
