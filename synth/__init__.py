@@ -1,40 +1,67 @@
 """synth: velocity commands for compliant planar motions with Coulomb friction.
 
 Configuration space ``(x, y, q = rho * phi)``, generalized damping control ``f = B (v_c - v_o)``,
-after Rosell, Basañez and Suárez, with the errata of ``conventions.md``.
+after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The public API:
+
+- problems: :func:`load_problem`, :func:`make_problem`, :class:`Problem`;
+- geometry: :func:`contact_geometry`, :func:`contact_geometries`, :func:`c_edge_tangent`,
+  :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.symbolic`);
+- the referee: :func:`contact_state`, :func:`predict`;
+- commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`;
+- execution: :func:`simulate`.
 """
 
 from .cedge import CEdgeSection, c_edge_section, c_edge_tangent
+from .closed_form import closed_form_command
+from .command import Command, SolverInfo
 from .contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
 from .detect import detect_contacts
 from .errors import IllPosedError, InfeasibleError, ProblemFileError, SolverError, SynthError
+from .forward import Prediction, Solution, predict
+from .margins import Margins, margins
 from .polygon import Polygon
 from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 from .problem_file import load_problem, make_problem
+from .simulate import SimulationResult, simulate
+from .state import ContactState, contact_state
+from .synthesize import synthesize
 
 __version__ = "0.1.0"
 
-__all__ = sorted([
+__all__ = [
     "CEdgeSection",
+    "Command",
     "CommandSpec",
     "ContactGeometry",
     "ContactSpec",
+    "ContactState",
     "IllPosedError",
     "InfeasibleError",
+    "Margins",
     "Polygon",
     "Pose",
+    "Prediction",
     "Problem",
     "ProblemFileError",
+    "SimulationResult",
+    "Solution",
     "SolverError",
+    "SolverInfo",
     "SynthError",
     "Uncertainty",
     "__version__",
     "basic_contact",
     "c_edge_section",
     "c_edge_tangent",
+    "closed_form_command",
     "contact_geometries",
     "contact_geometry",
+    "contact_state",
     "detect_contacts",
     "load_problem",
     "make_problem",
-])
+    "margins",
+    "predict",
+    "simulate",
+    "synthesize",
+]

@@ -69,6 +69,8 @@ def c_edge_tangent(gi: ContactGeometry, gj: ContactGeometry, toward: Array, *,
         The two contacts at the same configuration.
     toward : array (3,)
         Usually ``p2 - p1``.
+    rel_tol : float
+        Relative size of ``n'_i x n'_j`` below which the C-edge is degenerate.
 
     Raises
     ------

@@ -184,6 +184,57 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if res.reached_goal else 3
 
 
+def cmd_predict(args: argparse.Namespace) -> int:
+    """Print every motion the forward model admits for a commanded velocity at the start."""
+    from .forward import predict
+    from .state import contact_state
+
+    problem = _load(args.file)
+    pred = predict(contact_state(problem), args.velocity)
+    if args.json:
+        print(json.dumps(pred.to_dict(), indent=2))
+        return 0
+
+    def num(x: float) -> str:
+        return f"{x:.6g}" if abs(x) > 1e-12 else "0"
+
+    def vec(a: Any) -> str:
+        return "(" + ", ".join(num(float(x)) for x in a) + ")"
+
+    def rng(r: Any) -> str:
+        lo, hi = (float(x) for x in r)
+        return f"[{num(lo) if lo > -float('inf') else '-inf'}, {num(hi) if hi < float('inf') else 'inf'}]"
+
+    n = len(pred.solutions)
+    print(f"{problem.name or args.file}: v_c = {vec(args.velocity)}  ->  {pred.status} "
+          f"({n} solution{'s' if n != 1 else ''})")
+    for j, sol in enumerate(pred.solutions, 1):
+        tag = "  [velocity family]" if sol.v_o_range is not None else (
+            "  [forces indeterminate]" if sol.indeterminate else "")
+        print(f"\nsolution {j}: v_o = {vec(sol.v_o)}{tag}")
+        print(f"  {'contact':<44} {'mode':<9} {'lam_n':>11} {'lam_t':>11} {'n.v_o':>11} {'v_f.v_o':>11}")
+        for k, spec in enumerate(problem.contacts):
+            print(f"  {k}: {spec.describe():<41} {sol.modes[k]:<9} {num(float(sol.lam_n[k])):>11} "
+                  f"{num(float(sol.lam_t[k])):>11} {num(float(sol.normal_speed[k])):>11} "
+                  f"{num(float(sol.sliding_speed[k])):>11}")
+            if sol.lam_n_range is not None and sol.lam_t_range is not None:
+                print(f"     lam_n in {rng(sol.lam_n_range[k])}, lam_t in {rng(sol.lam_t_range[k])}")
+        print(f"  reaction (F_x, F_y, tau/rho) = {vec(sol.reaction)}")
+        if sol.v_o_range is not None:
+            print("  v_o ranges: " + ", ".join(f"{c} in {rng(r)}" for c, r in zip("xyq", sol.v_o_range, strict=True)))
+    return 0
+
+
+def _velocity_arg(text: str) -> Any:
+    """argparse type of ``--velocity VX,VY,VQ``."""
+    from .errors import SynthError
+
+    try:
+        return _parse_vec(text, "--velocity")
+    except SynthError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``synth``."""
     p = argparse.ArgumentParser(prog="synth", description="Velocity commands for compliant planar "
@@ -197,10 +248,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_check)
 
     s = sub.add_parser("geometry", help="contact frames and friction cones at the start",
-                       description="Print n', the contact frames, v_f and the friction-cone edges of each contact at the start.")
+                       description="Print n', the contact frames, v_f and the friction-cone edges of each "
+                       "contact at the start.")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_geometry)
+
+    s = sub.add_parser("predict", help="every motion the forward model admits for a commanded velocity",
+                       description="Run the exact forward model at the start: every quasi-static motion (velocity, "
+                       "contact modes and forces) for the commanded velocity. Write a negative first component "
+                       "as --velocity=-1,0,0.")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--velocity", required=True, type=_velocity_arg, metavar="VX,VY,VQ",
+                   help="commanded velocity (v_x, v_y, v_q = rho omega) [length/s]")
+    s.add_argument("--json", action="store_true", help="print JSON (Prediction.to_dict())")
+    s.set_defaults(func=cmd_predict)
 
     s = sub.add_parser("command", help="the command for a problem, with its prediction and margins",
                        description="Compute the commanded velocity (QP by default, or the paper's closed form).")

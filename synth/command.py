@@ -110,6 +110,8 @@ def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array
         Current and goal configurations ``(x, y, q)`` [length].
     speed : float
         ``|v_t|`` [length/s].
+    paper_literal : bool
+        Use the printed eq. 12 (rotation about the reference point).
     tol : float
         Distance to the goal below which the motion is ill-posed [length].
 

@@ -200,12 +200,17 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
     fixed : Polygon
         The fixed polygon involved, in {W}.
     kind : "A" or "B"
+        Contact type.
     mobile_index : int
         Mobile vertex (B) or mobile edge (A).
     fixed_index : int
         Fixed edge (B) or fixed vertex (A).
     pose : Pose
-    rho, mu : float
+        Configuration of {T}.
+    rho : float
+        Radius of gyration [length].
+    mu : float
+        Friction coefficient.
     """
     n, D = face_line(mobile, fixed, kind, mobile_index, fixed_index, pose.phi)
     p = np.array([pose.x, pose.y])

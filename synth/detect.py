@@ -34,10 +34,13 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     fixed : tuple of Polygon
         Fixed polygons in {W}.
     pose : Pose
+        Configuration of {T}.
     tol : float
         Gap and edge tolerance [length].
     mu : float
         Friction coefficient given to the detected contacts.
+    rho : float
+        Radius of gyration [length] (used only to build the geometry).
     """
     found: list[ContactSpec] = []
     wv = mobile.transformed(pose.x, pose.y, pose.phi)

@@ -277,23 +277,10 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
             return obj0.copy(), obj0.copy(), np.zeros(0)
         return None
     if d == 1:
-        a = Cn[:, 0]
-        tiny = 1e-13 * max(1.0, float(np.max(np.abs(a), initial=0.0)))
-        zero = np.abs(a) <= tiny
-        if np.any(c0[zero] < -slack[zero]):
+        iv = _interval(c0.tolist(), Cn[:, 0].tolist(), slack.tolist())
+        if iv is None:
             return None
-        pos, neg = a > tiny, a < -tiny
-
-        def interval(s: Array) -> tuple[float, float]:
-            lo = float(np.max((-s[pos] - c0[pos]) / a[pos], initial=-np.inf))
-            hi = float(np.min((-s[neg] - c0[neg]) / a[neg], initial=np.inf))
-            return lo, hi
-
-        lo, hi = interval(np.zeros_like(slack))  # exact when non-empty, else within the slack
-        if lo > hi:
-            lo, hi = interval(slack)
-            if lo > hi:
-                return None
+        lo, hi = iv
         if math.isfinite(lo) and math.isfinite(hi):
             y = 0.5 * (lo + hi)
         elif math.isfinite(lo):
@@ -311,6 +298,27 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
         return np.minimum(at_lo, at_hi), np.maximum(at_lo, at_hi), np.array([y])
     exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack))
     return exact if exact is not None else _polytope_lp(c0, Cn, obj0, objd, slack)
+
+
+def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[float, float] | None:
+    """``{y : c0_i + a_i y >= 0}`` as ``(lo, hi)`` if non-empty, else the same within ``slack``, else ``None``."""
+    tiny = 1e-13 * max([1.0] + [abs(x) for x in a])
+    for relax in (False, True):
+        lo, hi = -math.inf, math.inf
+        empty = False
+        for ci, ai, si in zip(c0, a, slack, strict=True):
+            t = si if relax else 0.0
+            if abs(ai) <= tiny:
+                if ci < -si:  # a row without y: tested within its slack
+                    empty = True
+                    break
+            elif ai > 0:
+                lo = max(lo, (-t - ci) / ai)
+            else:
+                hi = min(hi, (-t - ci) / ai)
+        if not empty and lo <= hi:
+            return lo, hi
+    return None
 
 
 def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array,
@@ -384,9 +392,11 @@ class _Family:
 class ForwardModel:
     """The forward model of one contact state, prepared for many commands.
 
-    Construction validates the state and inverts, once, the linear system of every mode
-    assignment; :meth:`predict` is then a matrix product and sign checks (plus an interval or LP
-    when forces are indeterminate). :func:`predict` keeps the model of the last state it saw.
+    Construction validates the state and solves, once, the linear system of every mode
+    assignment for a symbolic command: velocity, forces and every equality and sign test of
+    every assignment become rows of one matrix, linear in the (scaled) command. :meth:`predict`
+    is then one matrix product and one comparison, plus an interval or LP when forces are
+    indeterminate. :func:`predict` keeps the model of the last state it saw.
 
     Parameters
     ----------
@@ -410,17 +420,21 @@ class ForwardModel:
         B = np.asarray(state.damping, dtype=float)
         if B.shape != (3, 3) or not np.all(np.isfinite(B)):
             raise InputError(f"the damping matrix must be a finite 3x3 array, got {B!r}")
-        bmax = float(np.max(np.abs(B)))
-        if float(np.max(np.abs(B - B.T))) > 1e-12 * bmax:
-            raise InputError(f"the damping matrix must be symmetric, got {B.tolist()}")
-        m1, m2, m3 = B[0, 0], B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0], float(np.linalg.det(B))
-        if not (m1 > 0 and m2 > 0 and m3 > 0):
-            raise InputError(f"the damping matrix must be positive definite, got {B.tolist()}")
+        Bl = B.tolist()
+        bmax = max(abs(x) for r in Bl for x in r)
+        if max(abs(Bl[i][j] - Bl[j][i]) for i in range(3) for j in range(3)) > 1e-12 * bmax:
+            raise InputError(f"the damping matrix must be symmetric, got {Bl}")
+        m2 = Bl[0][0] * Bl[1][1] - Bl[0][1] * Bl[1][0]
+        m3 = (Bl[0][0] * (Bl[1][1] * Bl[2][2] - Bl[1][2] * Bl[2][1])
+              - Bl[0][1] * (Bl[1][0] * Bl[2][2] - Bl[1][2] * Bl[2][0])
+              + Bl[0][2] * (Bl[1][0] * Bl[2][1] - Bl[1][1] * Bl[2][0]))
+        if not (Bl[0][0] > 0 and m2 > 0 and m3 > 0):
+            raise InputError(f"the damping matrix must be positive definite, got {Bl}")
         self.K = K
         self.B = B
-        self.beta = beta = float(np.max(np.diag(B)))
+        self._Bl = Bl
+        self.beta = beta = max(Bl[0][0], Bl[1][1], Bl[2][2])
         self.Bh = Bh = B / beta
-        self.Wh = Wh = np.linalg.inv(Bh)
         N = np.asarray(state.N, dtype=float).reshape(3, K)
         F = np.asarray(state.F, dtype=float).reshape(3, K)
         mu = np.asarray(state.mu, dtype=float).reshape(K)
@@ -431,12 +445,13 @@ class ForwardModel:
         self.N, self.F, self.mu = N, F, mu
         if K == 0:
             return
-        self.nhat = N / np.linalg.norm(N, axis=0)
-        self.fhat = F / np.linalg.norm(F, axis=0)
+        Wh = np.linalg.inv(Bh)
+        self.nhat = nhat = N / np.linalg.norm(N, axis=0)
+        self.fhat = fhat = F / np.linalg.norm(F, axis=0)
         codes, used, colidx, size, sgn = _tables(K)
         self.codes = codes
+        self._codes = [tuple(r) for r in codes.tolist()]
         nm, D = used.shape
-        self.D = D
         # Universal constraint rows (n'_k, v_f_k) and force columns (n'_k, v_f_k, n'_k -+ mu v_f_k),
         # normalized: every entry of M is then bounded by |B^-1|, and singularity is judged
         # against that natural scale (a 1x1 "n'^T B^-1 e = 0" is singular too).
@@ -461,9 +476,8 @@ class ForwardModel:
         # Invert every assignment: batched for those that can be regular (<= 3 velocity
         # constraints), SVD (pseudo-inverse and null space) for the (near-)singular ones.
         Pinv = np.zeros((nm, D, D))
-        regular = size <= 3
         ok = np.zeros(nm, dtype=bool)
-        ri = np.flatnonzero(regular)
+        ri = np.flatnonzero(size <= 3)
         try:
             inv = np.linalg.inv(M[ri])
             good = np.abs(inv).sum(axis=1).max(axis=1) * w * tol < 0.1
@@ -472,17 +486,16 @@ class ForwardModel:
         except np.linalg.LinAlgError:
             pass
         self.null: dict[int, Array] = {}
-        for i in np.flatnonzero(~ok):
+        for i in np.flatnonzero(~ok).tolist():
             U, S, Vt = np.linalg.svd(M[i])
             r = int(np.sum(S > tol * w))
             Pinv[i] = Vt[:r].T @ (U[:, :r].T / S[:r, None])
             if r < D:
-                self.null[int(i)] = Vt[r:].T
-        Ru = Rall[None, :, :] * used[:, :, None]
-        Q = -Pinv @ Ru
+                self.null[i] = Vt[r:].T
+        Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
         VEL = np.moveaxis(WC[:, colidx], 0, 1) * used[:, None, :]
-        # Forces from the (normalized) variables: lam_n_k = z_2k / |c|, lam_t_k = z_2k+1 / |v_f_k| or
-        # sgn mu lam_n_k.
+        # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
+        # (sticking) or sgn mu lam_n_k (sliding).
         inv_c = 1.0 / cnorm[colidx]
         P = np.zeros((nm, 2 * K, D))
         kk = np.arange(K)
@@ -490,13 +503,62 @@ class ForwardModel:
         P[:, K + kk, 2 * kk + 1] = used[:, 1::2] * inv_c[:, 1::2]
         P[:, K + kk, 2 * kk] = sgn * mu * inv_c[:, 0::2]
         self.Q, self.VEL, self.P = Q, VEL, P
-        self.Big = np.concatenate([np.eye(3)[None] + VEL @ Q, P @ Q], axis=1)
-        self.singular = np.zeros(nm, dtype=bool)
-        self.vunique = np.ones(nm, dtype=bool)
+        singular = np.zeros(nm, dtype=bool)
+        vunique = np.ones(nm, dtype=bool)
         for j, Nn in self.null.items():
-            self.singular[j] = True
+            singular[j] = True
             vn = VEL[j] @ Nn
-            self.vunique[j] = float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
+            vunique[j] = float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
+        self.regular = (~singular).tolist()
+        vfam = singular & ~vunique
+        self.vfam = vfam.tolist()
+        # Everything as rows linear in the scaled command vh: v_o = Vmap vh, lam = Lmap vh, ...
+        Vmap = VEL @ Q + np.eye(3)[None]
+        Lmap = P @ Q
+        Gm = np.einsum("ik,mij->mkj", nhat, Vmap)  # unit-normal speeds
+        Sm = np.einsum("ik,mij->mkj", fhat, Vmap)  # unit sliding speeds
+        Ln, Lt = Lmap[:, :K], Lmap[:, K:]
+        mu3 = mu[None, :, None]
+        rows = np.stack([Gm, -Gm, Sm, -Sm, Ln, mu3 * Ln - Lt, mu3 * Ln + Lt], axis=2)  # (nm, K, 7, 3)
+        reg = ~singular[:, None]
+        eqonly = vfam[:, None]  # velocity families: only the equalities (consistency) are tested here
+        sep, stick = codes == SEP, codes == STICK
+        m_g = np.where(eqonly, ~sep, True)
+        m_s = np.where(eqonly, stick, stick | (codes == SLIDE_POS))
+        m_ms = np.where(eqonly, stick, stick | (codes == SLIDE_NEG))
+        m_ln = ~sep & reg
+        m_cone = stick & reg
+        masks = np.stack([m_g, ~sep, m_s, m_ms, m_ln, m_cone, m_cone], axis=2)
+        rows = (rows * masks[..., None]).reshape(nm, 7 * K, 3)
+        self.thr = -tol * np.maximum(1.0, np.abs(rows).sum(axis=2))
+        Rmap = np.einsum("ij,mjk->mik", Bh, Vmap - np.eye(3)[None])  # scaled reaction B (v_o - v_c)
+        NSmap = np.einsum("ik,mij->mkj", N, Vmap)
+        SSmap = np.einsum("ik,mij->mkj", F, Vmap)
+        out = np.concatenate([Vmap, Lmap, Rmap, NSmap, SSmap, Gm, Sm], axis=1)
+        self.nphys = 3 + 2 * K + 3 + 2 * K  # rows with a physical meaning (then unit speeds)
+        self.nout = out.shape[1]
+        self.Big = np.concatenate([out, rows], axis=1)
+        self.phys = np.concatenate([np.ones(3), np.full(2 * K + 3, beta), np.ones(2 * K)])
+        # Statically indeterminate assignments (unique velocity): the force family's constraints.
+        self.fam: dict[int, tuple[Array, Array, Array]] = {}
+        for j, Nn in self.null.items():
+            if not vunique[j]:
+                continue
+            crow: list[Array] = []
+            for k, ck in enumerate(self._codes[j]):
+                if ck == SEP:
+                    continue
+                e = np.zeros(2 * K)
+                e[k] = 1.0
+                crow.append(e)
+                if ck == STICK:
+                    for sg in (-1.0, 1.0):
+                        e = np.zeros(2 * K)
+                        e[k], e[K + k] = mu[k], sg
+                        crow.append(e)
+            Cl = np.array(crow).reshape(len(crow), 2 * K)
+            Ld = P[j] @ Nn
+            self.fam[j] = (Cl, Ld, Cl @ Ld)
 
     # ---------------------------------------------------------------------------------------
 
@@ -518,68 +580,61 @@ class ForwardModel:
             ``v_c`` is not three finite numbers.
         """
         v = _as_velocity(v_c)
-        s = float(np.linalg.norm(v))
+        vx, vy, vq = v.tolist()
+        s = math.sqrt(vx * vx + vy * vy + vq * vq)
         if s == 0.0:
             s = 1.0
-        vh = v / s
         K, tol = self.K, self.tol
         if K == 0:
             z = np.zeros(0)
             free = Solution(v.copy(), (), z, z.copy(), np.zeros(3), normal_speed=z.copy(), sliding_speed=z.copy())
             return Prediction("unique", (free,))
+        vh = v / s
         Y = self.Big @ vh
-        V, L = Y[:, :3], Y[:, 3:]
-        gap, slip = V @ self.nhat, V @ self.fhat
-        lam_n, lam_t = L[:, :K], L[:, K:]
-        tv = tol * np.maximum(1.0, np.max(np.abs(V), axis=1))[:, None]
-        tf = tol * np.maximum(1.0, np.max(np.abs(L), axis=1))[:, None]
-        c = self.codes
-        sep, stick = c == SEP, c == STICK
-        eq_ok = np.all((sep | (np.abs(gap) <= tv)) & (~stick | (np.abs(slip) <= tv)), axis=1)
-        vel_ok = np.all((~sep | (gap >= -tv)) & ((c != SLIDE_POS) | (slip >= -tv))
-                        & ((c != SLIDE_NEG) | (slip <= tv)), axis=1)
-        force_ok = np.all((sep | (lam_n >= -tf)) & (~stick | (np.abs(lam_t) <= self.mu * lam_n + tf)), axis=1)
-        point = eq_ok & vel_ok & np.where(self.singular, self.vunique, force_ok)
-        cls = self._classify(gap, slip, tv)
-        exact = ~self.singular & np.all(cls == c, axis=1)
-
-        # Velocity families (degenerate assignments whose velocity is not unique).
+        nout = self.nout
+        idx = np.flatnonzero(np.all(Y[:, nout:] >= self.thr, axis=1)).tolist()
         families: list[_Family] = []
-        extra: list[Array] = []
-        for i in np.flatnonzero(eq_ok & ~self.vunique):
-            fam = self._velocity_family(int(i), vh)
-            if fam is None:
+        # Candidates: (velocity list, output row, mode index, exact, implied modes).
+        cands: list[tuple[list[float], Array | None, int, bool, tuple[int, ...]]] = []
+        g0 = 3 + 2 * K + 3 + 2 * K
+        for i in idx:
+            if self.vfam[i]:
+                fam = self._velocity_family(i, vh)
+                if isinstance(fam, _Family):
+                    families.append(fam)
+                elif fam is not None:
+                    Vl = fam.tolist()
+                    cands.append((Vl, None, -1, False, self._implied(Vl, fam @ self.nhat, fam @ self.fhat)))
                 continue
-            if isinstance(fam, _Family):
-                families.append(fam)
-            else:
-                extra.append(fam)
+            y = Y[i, :nout]
+            yl = y.tolist()
+            Vl = yl[:3]
+            cls = self._implied(Vl, yl[g0:g0 + K], yl[g0 + K:g0 + 2 * K])
+            cands.append((Vl, y, i, self.regular[i] and cls == self._codes[i], cls))
 
-        # Group point candidates by velocity. A member: (velocity, forces or None, exact, regular).
-        groups: list[tuple[Array, list[tuple[Array, Array | None, bool, bool]]]] = []
-        cands = [(V[i], L[i] if not self.singular[i] else None, bool(exact[i]), not bool(self.singular[i]))
-                 for i in np.flatnonzero(point)] + [(e, None, False, False) for e in extra]
-        for cand in cands:
-            vi = cand[0]
-            g_tol = GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(vi))))
-            for gv, members in groups:
-                if float(np.max(np.abs(gv - vi))) <= g_tol:
-                    members.append(cand)
+        groups: list[list[tuple[list[float], Array | None, int, bool, tuple[int, ...]]]] = []
+        for c in cands:
+            Vl = c[0]
+            g_tol = GROUP_FACTOR * tol * max(1.0, abs(Vl[0]), abs(Vl[1]), abs(Vl[2]))
+            for members in groups:
+                Wl = members[0][0]
+                if abs(Wl[0] - Vl[0]) <= g_tol and abs(Wl[1] - Vl[1]) <= g_tol and abs(Wl[2] - Vl[2]) <= g_tol:
+                    members.append(c)
                     break
             else:
-                groups.append((vi, [cand]))
+                groups.append([c])
 
         sols: list[Solution] = []
-        for _, members in groups:
+        for members in groups:
             sol = self._group_solution(members, vh, s, v)
             if sol is None:
                 continue
-            if any(self._in_family(f, sol.v_o / s) for f in families):
+            if families and any(self._in_family(f, sol.v_o / s) for f in families):
                 continue
             sols.append(sol)
         fam_sols: list[Solution] = []
         for f in families:
-            fs = self._family_solution(f, s, v)
+            fs = self._solution(f.v, f.lam, (f.lo[3:], f.hi[3:]), (f.lo[:3], f.hi[:3]), s, v)
             if any(_same_family(fs, o) for o in fam_sols):
                 continue
             fam_sols.append(fs)
@@ -594,30 +649,71 @@ class ForwardModel:
 
     # ---------------------------------------------------------------------------------------
 
-    @staticmethod
-    def _classify(gap: Array, slip: Array, tv: Array) -> Array:
-        """Mode of each contact implied by a velocity alone (stick = on the cone's whole range)."""
-        return np.where(gap > tv, SEP, np.where(np.abs(slip) <= tv, STICK, np.where(slip > 0, SLIDE_POS, SLIDE_NEG)))
+    def _implied(self, V: list[float], gap: Any, slip: Any) -> tuple[int, ...]:
+        """Mode of each contact implied by a (scaled) velocity alone; ``stick`` stands for the
+        whole cone (touching without slip)."""
+        tv = self.tol * max(1.0, abs(V[0]), abs(V[1]), abs(V[2]))
+        out = []
+        for g, sl in zip(gap, slip, strict=True):
+            if g > tv:
+                out.append(SEP)
+            elif abs(sl) <= tv:
+                out.append(STICK)
+            else:
+                out.append(SLIDE_POS if sl > 0 else SLIDE_NEG)
+        return tuple(out)
 
-    def _group_solution(self, members: list[tuple[Array, Array | None, bool, bool]], vh: Array, s: float,
-                        v: Array) -> Solution | None:
-        """The solution of a group of candidates sharing one velocity.
+    def _group_solution(self, members: list[tuple[list[float], Array | None, int, bool, tuple[int, ...]]],
+                        vh: Array, s: float, v: Array) -> Solution | None:
+        """The solution of a group of candidates sharing one velocity, or ``None``.
 
         A regular assignment whose modes are exactly those implied by its velocity has unique
-        forces. Otherwise the forces admissible at the group's velocity are computed.
+        forces. A statically indeterminate one whose modes are those implied has its force
+        family prepared. Otherwise the forces admissible at the group's velocity are computed.
+        A regular member passed every test itself, so a group with one always has a solution.
         """
-        for Vi, Li, ex, _ in members:
-            if ex and Li is not None:
-                return self._solution(Vi, Li, None, None, s, v)
-        ordered = [m for m in members if m[3]] + [m for m in members if not m[3]]
-        for Vi, Li, _, _ in ordered:
-            ff = self._force_family(Vi, vh)
-            if ff is not None:
-                lam, rng = ff
-                return self._solution(Vi, lam, rng, None, s, v)
-            if Li is not None:  # a valid regular assignment: keep it (tolerance corner case)
-                return self._solution(Vi, Li, None, None, s, v)
+        K = self.K
+        for _, y, _, ex, _ in members:
+            if ex and y is not None:
+                return self._solution_row(y, s, v)
+        failed: list[list[float]] = []
+        for Vl, y, i, _, cls in members:
+            if i >= 0 and y is not None and i in self.fam and cls == self._codes[i]:
+                Cl, Ld, CLd = self.fam[i]
+                lam0 = y[3:3 + 2 * K]
+                ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
+                if ff is not None:
+                    return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
+                failed.append(Vl)
+        for Vl, y, i, _, _ in members:
+            if i >= 0 and y is not None and self.regular[i]:
+                V = np.array(Vl)
+                fv = self._force_family(V, vh)
+                if fv is not None:
+                    return self._solution(V, fv[0], fv[1], None, s, v)
+                return self._solution_row(y, s, v)  # valid by its own tests (tolerance corner)
+        for Vl, _, _, _, _ in members:
+            if Vl in failed:
+                continue
+            V = np.array(Vl)
+            fv = self._force_family(V, vh)
+            if fv is not None:
+                return self._solution(V, fv[0], fv[1], None, s, v)
         return None
+
+    def _family_forces(self, c0: Array, Cn: Array, lam0: Array,
+                       Ld: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
+        """Representative forces and their ranges over ``{lam0 + Ld y : c0 + Cn y >= 0}`` (scaled)."""
+        sf = max(1.0, float(np.max(np.abs(lam0))))
+        res = _polytope(c0, Cn, lam0, Ld, np.full(c0.shape[0], self.tol * sf))
+        if res is None:
+            return None
+        lo, hi, yv = res
+        lam = lam0 + Ld @ yv
+        width = float(np.max(hi - lo)) if lo.size else 0.0
+        if width > GROUP_FACTOR * self.tol * sf:
+            return lam, (lo, hi)
+        return lam, None
 
     def _force_family(self, V: Array, vh: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
         """Every contact force compatible with Coulomb's law at velocity ``V`` (scaled units).
@@ -633,27 +729,21 @@ class ForwardModel:
             is more than a point, else ``None``; ``None`` when no admissible force balances.
         """
         K, tol = self.K, self.tol
-        tv = tol * max(1.0, float(np.max(np.abs(V))))
-        gap, slip = V @ self.nhat, V @ self.fhat
-        cls = self._classify(gap, slip, np.full(K, tv))
+        cls = self._implied(V.tolist(), (V @ self.nhat).tolist(), (V @ self.fhat).tolist())
         cols: list[Array] = []
         prow: list[tuple[int, int, float]] = []  # (lam index, variable, coefficient)
-        crow: list[tuple[int, float, int, float]] = []  # (var a, coef a, var b, coef b)
         m = 0
-        for k in range(K):
-            ck = int(cls[k])
+        for k, ck in enumerate(cls):
             if ck == SEP:
                 continue
             if ck == STICK:
                 cols += [self.N[:, k], self.F[:, k]]
                 prow += [(k, m, 1.0), (K + k, m + 1, 1.0)]
-                crow += [(m, 1.0, m, 0.0), (m, self.mu[k], m + 1, -1.0), (m, self.mu[k], m + 1, 1.0)]
                 m += 2
             else:
                 sg = -1.0 if ck == SLIDE_POS else 1.0
                 cols.append(self.N[:, k] + sg * self.mu[k] * self.F[:, k])
                 prow += [(k, m, 1.0), (K + k, m, sg * self.mu[k])]
-                crow.append((m, 1.0, m, 0.0))
                 m += 1
         g = self.Bh @ (V - vh)
         gs = max(1.0, float(np.linalg.norm(g)))
@@ -662,29 +752,31 @@ class ForwardModel:
                 return np.zeros(2 * K), None
             return None
         H = np.stack(cols, axis=1)
-        U, S, Vt = np.linalg.svd(H)
-        r = int(np.sum(S > tol * S[0])) if S[0] > 0 else 0
-        z0 = Vt[:r].T @ ((U[:, :r].T @ g) / S[:r])
+        hn = np.linalg.norm(H, axis=0)
+        U, S, Vt = np.linalg.svd(H / hn)
+        r = int(np.sum(S > tol * max(1.0, float(S[0]))))
+        z0 = Vt[:r].T @ ((U[:, :r].T @ g) / S[:r]) / hn
         if float(np.linalg.norm(H @ z0 - g)) > 10 * tol * gs:
             return None
-        Nn = Vt[r:].T
+        Nn = Vt[r:].T / hn[:, None]
         P = np.zeros((2 * K, m))
         for li, var, coef in prow:
             P[li, var] += coef
-        C = np.zeros((len(crow), m))
-        for row, (a, ca, b, cb) in enumerate(crow):
-            C[row, a] += ca
-            C[row, b] += cb
-        sf = max(1.0, float(np.max(np.abs(z0))))
-        res = _polytope(C @ z0, C @ Nn, P @ z0, P @ Nn, np.full(len(crow), tol * sf))
-        if res is None:
-            return None
-        lo, hi, y = res
-        lam = P @ (z0 + Nn @ y)
-        width = float(np.max(hi - lo)) if lo.size else 0.0
-        if width > GROUP_FACTOR * tol * sf:
-            return lam, (lo, hi)
-        return lam, None
+        Cl: list[Array] = []
+        for k, ck in enumerate(cls):
+            if ck == SEP:
+                continue
+            e = np.zeros(2 * K)
+            e[k] = 1.0
+            Cl.append(e)
+            if ck == STICK:
+                for sg in (-1.0, 1.0):
+                    e = np.zeros(2 * K)
+                    e[k], e[K + k] = self.mu[k], sg
+                    Cl.append(e)
+        C = np.array(Cl)
+        lam0, Ld = P @ z0, P @ Nn
+        return self._family_forces(C @ lam0, C @ Ld, lam0, Ld)
 
     def _velocity_family(self, i: int, vh: Array) -> _Family | Array | None:
         """The solution polytope of a singular assignment whose velocity is not unique.
@@ -692,7 +784,7 @@ class ForwardModel:
         Returns a :class:`_Family`, or the single velocity when the polytope pins it, or ``None``.
         """
         K, tol = self.K, self.tol
-        code = self.codes[i]
+        code = self._codes[i]
         Nn = self.null[i]
         z0 = self.Q[i] @ vh
         VEL, P = self.VEL[i], self.P[i]
@@ -709,8 +801,7 @@ class ForwardModel:
             rows.append(row)
             slack.append(t)
 
-        for k in range(K):
-            ck = int(code[k])
+        for k, ck in enumerate(code):
             nk, fk = self.nhat[:, k], self.fhat[:, k]
             if ck == SEP:
                 add(float(nk @ v0), nk @ Vd, tol * sv)
@@ -744,6 +835,33 @@ class ForwardModel:
         sl = np.concatenate([f.slack, np.full(6, t)])
         return _polytope(c0, Cn, np.zeros(0), np.zeros((0, Cn.shape[1])), sl) is not None
 
+    def _labels(self, lam_n: list[float], tf: float, slip: list[float], tv: float) -> tuple[str, ...]:
+        return tuple("separate" if ln <= tf else "stick" if abs(sl) <= tv else "slide+" if sl > 0 else "slide-"
+                     for ln, sl in zip(lam_n, slip, strict=True))
+
+    def _residual(self, v: Array, v_o: Array, reaction: Array) -> float:
+        Bl = self._Bl
+        d = (v - v_o).tolist()
+        r = reaction.tolist()
+        return math.sqrt(sum((Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] - r[i]) ** 2 for i in range(3)))
+
+    def _solution_row(self, y: Array, s: float, v: Array) -> Solution:
+        """A :class:`Solution` from a regular assignment's output row (unique forces)."""
+        K, tol = self.K, self.tol
+        ph = y[:self.nphys] * (s * self.phys)
+        yl = y.tolist()
+        Vl, lam = yl[:3], yl[3:3 + 2 * K]
+        g0 = 3 + 2 * K + 3 + 2 * K
+        tv = tol * max(1.0, abs(Vl[0]), abs(Vl[1]), abs(Vl[2]))
+        tf = tol * max(1.0, max(abs(x) for x in lam))
+        modes = self._labels(lam[:K], tf, yl[g0 + K:g0 + 2 * K], tv)
+        v_o, reaction = ph[:3], ph[3 + 2 * K:6 + 2 * K]
+        # The reaction is -B (v_c - v_o) by construction; report the balance residual of the forces.
+        lam_n, lam_t = ph[3:3 + K], ph[3 + K:3 + 2 * K]
+        reaction = self.N @ lam_n + self.F @ lam_t
+        return Solution(v_o, modes, lam_n, lam_t, reaction, False, None, None, None,
+                        ph[6 + 2 * K:6 + 3 * K], ph[6 + 3 * K:6 + 4 * K], self._residual(v, v_o, reaction))
+
     def _solution(self, V: Array, lam: Array, rng: tuple[Array, Array] | None, vrng: tuple[Array, Array] | None,
                   s: float, v: Array) -> Solution:
         """A :class:`Solution` in physical units from scaled velocity and forces."""
@@ -754,10 +872,7 @@ class ForwardModel:
         reaction = self.N @ ln + self.F @ lt
         tv = tol * max(1.0, float(np.max(np.abs(V))))
         tf = tol * max(1.0, float(np.max(np.abs(lam))))
-        slip = V @ self.fhat
-        modes = tuple("separate" if lam[k] <= tf else "stick" if abs(slip[k]) <= tv
-                      else "slide+" if slip[k] > 0 else "slide-" for k in range(K))
-        resid = float(np.linalg.norm(self.B @ (v - v_o) + reaction))
+        modes = self._labels(lam[:K].tolist(), tf, (V @ self.fhat).tolist(), tv)
         lam_n_range = lam_t_range = v_o_range = None
         if rng is not None:
             lo, hi = rng
@@ -766,11 +881,7 @@ class ForwardModel:
         if vrng is not None:
             v_o_range = np.stack(vrng, axis=1) * s
         return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
-                        v_o_range, self.N.T @ v_o, self.F.T @ v_o, resid)
-
-    def _family_solution(self, f: _Family, s: float, v: Array) -> Solution:
-        lo, hi = f.lo, f.hi
-        return self._solution(f.v, f.lam, (lo[3:], hi[3:]), (lo[:3], hi[:3]), s, v)
+                        v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
 
 
 def _same_family(a: Solution, b: Solution) -> bool:

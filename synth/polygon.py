@@ -113,6 +113,7 @@ def polygon_defects(vertices: Array, tol: float) -> list[str]:
     Parameters
     ----------
     vertices : array, shape (n, 2)
+        Candidate vertices [length].
     tol : float
         Length below which two vertices count as repeated [length].
 

@@ -1,4 +1,4 @@
-"""The command QP, built as data (matrices you can inspect) and solved through qpsolvers.
+r"""The command QP, built as data (matrices you can inspect) and solved through qpsolvers.
 
 Variables ``x = (v_c, lam^1, ..., lam^S)``: the command (3) and, per scenario ``s``, the contact
 forces of the desired modes (one normal force per sliding contact, reacting along its sliding
@@ -7,8 +7,8 @@ contact). The predicted motion is ``v_o^s = v_c + B^{-1} G^s lam^s``. Then
 
 .. math::
 
-    \\min_x \\; \\sum_s \\|v_o^s - v_t\\|^2 + w_f\\, \\textrm{push}^2 \\sum_{s,j}
-        \\Big(\\frac{\\lambda^s_j - \\lambda^*_j}{\\lambda^*_j}\\Big)^2
+    \min_x \; \sum_s \|v_o^s - v_t\|^2 + w_f\, \textrm{push}^2 \sum_{s,j}
+        \Big(\frac{\lambda^s_j - \lambda^*_j}{\lambda^*_j}\Big)^2
 
 subject to, for every scenario and contact, ``n'_k . v_o^s = 0`` (contact held),
 ``v_f_k . v_o^s = 0`` (sticking contacts), ``sigma_k v_f_k . v_o^s >= s_min_k`` (sliding in the

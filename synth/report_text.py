@@ -19,11 +19,13 @@ def problem_summary(problem: Problem) -> str:
     lines.append(f"  mobile: {m.n} vertices, area {m.area:.6g}, centroid {_fmt(m.centroid)} in {{T}}")
     for i, f in enumerate(problem.fixed):
         lines.append(f"  fixed[{i}]: {f.n} vertices, area {f.area:.6g}")
-    lines.append(f"  rho = {problem.rho:.6g}" + (" (defaulted: radius of gyration about {T})" if problem.rho_defaulted else " (given)"))
+    how_rho = " (defaulted: radius of gyration about {T})" if problem.rho_defaulted else " (given)"
+    lines.append(f"  rho = {problem.rho:.6g}{how_rho}")
     b = problem.isotropic_damping
     lines.append("  damping: B = " + (f"{b:g} I" if b is not None else "general SPD 3x3"))
     s, g = problem.start, problem.goal
-    lines.append(f"  start (x, y, phi) = ({s.x:.6g}, {s.y:.6g}, {s.phi:.6g})   goal = ({g.x:.6g}, {g.y:.6g}, {g.phi:.6g})")
+    lines.append(f"  start (x, y, phi) = ({s.x:.6g}, {s.y:.6g}, {s.phi:.6g})   "
+                 f"goal = ({g.x:.6g}, {g.y:.6g}, {g.phi:.6g})")
     how = "detected at the start" if problem.contacts_detected else "listed"
     lines.append(f"  contacts ({len(problem.contacts)}, {how}):")
     for i, (c, geo) in enumerate(zip(problem.contacts, contact_geometries(problem), strict=True)):

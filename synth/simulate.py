@@ -169,6 +169,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     Parameters
     ----------
     problem : Problem
+        The problem; its contacts are the desired ones.
     method : str
         ``"closed-form"``, ``"qp"`` or ``"constant"`` (then ``v_c`` is required).
     v_c : array (3,), optional
@@ -179,6 +180,10 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         Default: 20 times the steps needed at full speed, plus 200.
     goal_tol : float, optional
         Stop when ``|p - p2| <= goal_tol`` [length]; default ``1e-3 * size``.
+    solver : str, optional
+        QP backend for ``method="qp"``.
+    progress : bool
+        Show a progress bar on stderr for runs over a second.
     ambiguity : str
         ``"pessimistic"`` (default) or ``"desired"``; see the module docstring.
     start : Pose, optional

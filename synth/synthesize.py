@@ -139,7 +139,7 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
     details: dict[str, Any] = {"scenarios": len(scen), "targets": targets.tolist(), "f_min": f_min.tolist(),
                                "s_min": s_min.tolist(), "robust": robust}
     use_margin = maximize_margin or (robust and K == 2)
-    W = np.linalg.inv(state.damping)
+    W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
     extra_rows: list[Array] = []
     extra_h: list[float] = []
     if use_margin:
@@ -263,6 +263,7 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
     Parameters
     ----------
     problem : Problem
+        The problem (contacts, damping, command, uncertainty).
     solver : str, optional
         qpsolvers backend name (default ``"daqp"``).
     nominal : bool
@@ -278,6 +279,12 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
         Under uncertainty, minimum sliding speed in the intended sense as a fraction of the nominal one.
     require_unique : bool
         With margin maximization, raise when the forward outcome cannot be made unique.
+    pose : Pose, optional
+        Configuration (default: the start).
+    contacts : tuple of ContactSpec, optional
+        Contacts to maintain (default: the problem's).
+    predict : bool
+        Attach the forward-model outcome.
 
     Returns
     -------
