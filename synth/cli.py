@@ -212,7 +212,8 @@ def cmd_predict(args: argparse.Namespace) -> int:
         tag = "  [velocity family]" if sol.v_o_range is not None else (
             "  [forces indeterminate]" if sol.indeterminate else "")
         print(f"\nsolution {j}: v_o = {vec(sol.v_o)}{tag}")
-        print(f"  {'contact':<44} {'mode':<9} {'lam_n':>11} {'lam_t':>11} {'n.v_o':>11} {'v_f.v_o':>11}")
+        head = ("contact", "mode", "lam_n", "lam_t", "n'.v_o", "v_f.v_o")
+        print(f"  {head[0]:<44} {head[1]:<9} " + " ".join(f"{h:>11}" for h in head[2:]))
         for k, spec in enumerate(problem.contacts):
             print(f"  {k}: {spec.describe():<41} {sol.modes[k]:<9} {num(float(sol.lam_n[k])):>11} "
                   f"{num(float(sol.lam_t[k])):>11} {num(float(sol.normal_speed[k])):>11} "
@@ -226,7 +227,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
 
 def _velocity_arg(text: str) -> Any:
-    """argparse type of ``--velocity VX,VY,VQ``."""
+    """Parse ``--velocity VX,VY,VQ`` (an argparse type)."""
     from .errors import SynthError
 
     try:

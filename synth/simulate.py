@@ -163,7 +163,8 @@ def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
 
 def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None = None, dt: float | None = None,
              max_steps: int | None = None, goal_tol: float | None = None, solver: str | None = None,
-             ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None) -> SimulationResult:
+             ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None,
+             plant: Problem | None = None) -> SimulationResult:
     """Execute the compliant motion of ``problem`` from its start toward its goal.
 
     Parameters
@@ -188,11 +189,18 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         ``"pessimistic"`` (default) or ``"desired"``; see the module docstring.
     start : Pose, optional
         Start pose (default the problem's), e.g. a perturbed one for Monte Carlo.
+    plant : Problem, optional
+        The true world, when it differs from the controller's model ``problem`` (same polygons'
+        topology and contact features, perturbed geometry or friction): contacts are detected, the
+        forward model solved and the motion integrated in ``plant``, while the commands are computed
+        from ``problem`` at the measured pose. Default: ``problem`` itself.
     """
     if method not in ("closed-form", "qp", "constant"):
         raise ValueError(f"method must be 'closed-form', 'qp' or 'constant', got {method!r}")
     if method == "constant" and v_c is None:
         raise ValueError("method='constant' needs v_c")
+    model = problem
+    world = problem if plant is None else plant
     size = problem.size
     cmd = problem.command
     dt = 0.01 * size / cmd.speed if dt is None else dt
@@ -204,7 +212,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     goal_tol = 1e-3 * size if goal_tol is None else goal_tol
     desired = list(problem.contacts)
     desired_keys = {c.key() for c in desired}
-    mu_of = {c.key(): c.mu for c in desired}
+    mu_of = {c.key(): c.mu for c in world.contacts}  # the true friction of each listed contact
     tol = problem.tol
     steps: list[Step] = []
     t = 0.0
@@ -219,7 +227,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             if err <= goal_tol:
                 reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
                 break
-            found = detect_contacts(problem.mobile, problem.fixed, pose, 10 * tol, problem.mu, problem.rho)
+            found = detect_contacts(world.mobile, world.fixed, pose, 10 * tol, world.mu, problem.rho)
             found = [ContactSpec(c.type, c.mobile_index, c.fixed, c.fixed_index, mu_of.get(c.key(), c.mu))
                      for c in found]
             keys = {c.key() for c in found}
@@ -229,9 +237,9 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 reason, message = "lost-contact", f"desired contact(s) {names} lost at step {i}"
                 break
             active = tuple(found)
-            state = ContactState(tuple(contact_geometry(problem, c, pose) for c in active), problem.damping,
+            state = ContactState(tuple(contact_geometry(world, c, pose) for c in active), problem.damping,
                                  pose, problem.rho)
-            dstate = ContactState(tuple(contact_geometry(problem, c, pose) for c in desired), problem.damping,
+            dstate = ContactState(tuple(contact_geometry(model, c, pose) for c in desired), problem.damping,
                                   pose, problem.rho)
             try:
                 if method == "constant":
@@ -269,7 +277,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             h = min(dt, err / max(float(np.linalg.norm(v_o)), 1e-300))
             steps.append(Step(t, pose, u, v_o, tuple(_key(c) for c in active), tuple(sol.modes),
                               tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
-                              penetration_depth(problem, pose)))
+                              penetration_depth(world, pose)))
             if float(np.linalg.norm(v_o)) <= 1e-9 * cmd.speed:
                 reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
                 break
@@ -278,21 +286,21 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             def advance(frac: float, p: Array = p, v_o: Array = v_o, keep: list[ContactSpec] = keep,
                         h: float = h) -> Array:
                 q = p + frac * h * v_o
-                return _project(problem, keep, q) if keep else q
+                return _project(world, keep, q) if keep else q
 
             p_new = advance(1.0)
-            pen = penetration_depth(problem, Pose.from_generalized(p_new, problem.rho))
+            pen = penetration_depth(world, Pose.from_generalized(p_new, problem.rho))
             if pen > 0.5 * tol:
                 lo, hi = 0.0, 1.0
                 for _ in range(40):
                     mid = 0.5 * (lo + hi)
-                    if penetration_depth(problem, Pose.from_generalized(advance(mid), problem.rho)) > 0.5 * tol:
+                    if penetration_depth(world, Pose.from_generalized(advance(mid), problem.rho)) > 0.5 * tol:
                         hi = mid
                     else:
                         lo = mid
                 p_new = advance(lo)
                 h *= lo
-                pen = penetration_depth(problem, Pose.from_generalized(p_new, problem.rho))
+                pen = penetration_depth(world, Pose.from_generalized(p_new, problem.rho))
             max_pen = max(max_pen, pen)
             p = p_new
             t += h
