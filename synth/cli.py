@@ -184,6 +184,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if res.reached_goal else 3
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """The comparison report: closed form, QP and paper-literal commands over problem files."""
+    from .report import build_report
+
+    report = build_report(args.files, args.out, jobs=args.jobs, solver=args.solver, progress=not args.quiet)
+    n, bad = len(report.problems), report.n_failed
+    f = report.files
+    print(f"wrote {f['html']} and {f['markdown']} ({n} problem{'s' if n != 1 else ''}"
+          + (f", {bad} with errors" if bad else "") + f") in {report.seconds:.1f} s")
+    return 1 if bad else 0
+
+
 def cmd_predict(args: argparse.Namespace) -> int:
     """Print every motion the forward model admits for a commanded velocity at the start."""
     from .forward import predict
@@ -298,6 +310,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--format", choices=["csv", "jsonl"], default="csv")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("compare", help="HTML and Markdown report: closed form vs QP vs the printed paper",
+                       description="For every problem: the closed-form, QP and paper-literal commands, their "
+                       "forward-model outcomes, margins and closed-loop runs, in a self-contained HTML page "
+                       "(DIR/index.html) and a Markdown twin (DIR/report.md, pictures in DIR/img/). Problems "
+                       "with errors are reported, not fatal; exit code 1 if a file did not load.")
+    s.add_argument("files", nargs="+", metavar="FILE", help="problem files (TOML)")
+    s.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
+    s.add_argument("--jobs", type=int, default=None, metavar="N", help="worker processes (default: the CPUs)")
+    s.add_argument("--solver", default=None, help="qpsolvers backend of the QP (default daqp)")
+    s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    s.set_defaults(func=cmd_compare)
     return p
 
 

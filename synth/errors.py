@@ -80,8 +80,11 @@ class InfeasibleError(SynthError, ValueError):
     largest : dict | None
         The largest uncertainty (same keys as the problem's ``[uncertainty]``) that can be met,
         when it was computed.
+    command : Command | None
+        The best command found, when there is one (e.g. one whose outcome is not unique).
     """
 
-    def __init__(self, message: str, largest: dict[str, Any] | None = None) -> None:
+    def __init__(self, message: str, largest: dict[str, Any] | None = None, command: Any = None) -> None:
         self.largest = largest
+        self.command = command
         super().__init__(message)

@@ -242,9 +242,20 @@ def _tables(K: int) -> tuple[Any, ...]:
     colidx[:, 1::2] = base + 1
     size = used.sum(axis=1)
     sgn = np.array([0.0, 0.0, -1.0, 1.0])[codes]  # lam_t = sgn * mu * lam_n when sliding
-    for a in (codes, used, colidx, size, sgn):
+    pair = used[:, :, None] & used[:, None, :]
+    # Which of the 7 test rows of each contact apply (order: gap >= 0, -gap >= 0, slip >= 0,
+    # -slip >= 0, lam_n >= 0, mu lam_n - lam_t >= 0, mu lam_n + lam_t >= 0), for a regular
+    # assignment, a statically indeterminate one (no force tests: forces come later) and a
+    # velocity family (equalities only).
+    sep, stick = codes == SEP, codes == STICK
+    pos, neg = stick | (codes == SLIDE_POS), stick | (codes == SLIDE_NEG)
+    ones = np.ones_like(sep)
+    t_reg = np.stack([ones, ~sep, pos, neg, ~sep, stick, stick], axis=2).reshape(-1, 7 * K)
+    t_sing = np.stack([ones, ~sep, pos, neg, ~ones, ~ones, ~ones], axis=2).reshape(-1, 7 * K)
+    t_fam = np.stack([~sep, ~sep, stick, stick, ~ones, ~ones, ~ones], axis=2).reshape(-1, 7 * K)
+    for a in (codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam):
         a.setflags(write=False)
-    return codes, used, colidx, size, sgn
+    return codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam
 
 
 def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
@@ -289,14 +300,19 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
             y = hi
         else:
             y = 0.0
-        e = objd[:, 0]
-        etiny = 1e-13 * max(1.0, float(np.max(np.abs(e), initial=0.0)))
-        e = np.where(np.abs(e) <= etiny, 0.0, e)
-        with np.errstate(invalid="ignore"):
-            at_lo = np.where(e == 0, obj0, obj0 + e * lo)
-            at_hi = np.where(e == 0, obj0, obj0 + e * hi)
-        return np.minimum(at_lo, at_hi), np.maximum(at_lo, at_hi), np.array([y])
-    exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack))
+        el = objd[:, 0].tolist()
+        etiny = 1e-13 * max([1.0] + [abs(x) for x in el])
+        los, his = [], []
+        for b0, e in zip(obj0.tolist(), el, strict=True):
+            if abs(e) <= etiny:
+                los.append(b0)
+                his.append(b0)
+            else:
+                u, w = b0 + e * lo, b0 + e * hi
+                los.append(min(u, w))
+                his.append(max(u, w))
+        return np.array(los), np.array(his), np.array([y])
+    exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack), strict=False)
     return exact if exact is not None else _polytope_lp(c0, Cn, obj0, objd, slack)
 
 
@@ -321,50 +337,53 @@ def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[floa
     return None
 
 
-def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array,
-                 slack: Array) -> tuple[Array, Array, Array] | None:
+def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array, slack: Array,
+                 strict: bool = True) -> tuple[Array, Array, Array] | None:
+    """:func:`_polytope` for ``d >= 2`` with HiGHS. ``strict=False``: numerical trouble -> ``None``."""
     from scipy.optimize import linprog
 
     d = Cn.shape[1]
     A_ub, b_ub = -Cn, c0 + slack
     bounds = [(None, None)] * d
-    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 
     def lp(c: Array) -> Any:
-        res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs", options=opts)
-        if res.status not in (0, 2, 3):
+        res: Any = None
+        for opts in ({"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+                     {"presolve": False}, {}):
+            res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs", options=opts)
+            if res.status in (0, 2, 3):
+                return res
+        if strict:
             raise SolverError("highs", f"linprog status {res.status}: {res.message}",
                               problem={"c": c, "A_ub": A_ub, "b_ub": b_ub}, result=res)
-        return res
+        return None
 
     res = lp(np.zeros(d))
-    if res.status == 2:
+    if res is None or res.status != 0:
         return None
-    if res.status != 0:
-        raise SolverError("highs", f"feasibility LP returned status {res.status}: {res.message}", result=res)
     pts = [res.x]
-    p = obj0.shape[0]
     lo, hi = obj0.copy(), obj0.copy()
-    for j in range(p):
+    for j in range(obj0.shape[0]):
         e = objd[j]
         if float(np.max(np.abs(e), initial=0.0)) <= 1e-13:
             continue
         for sense in (1.0, -1.0):
             r = lp(sense * e)
+            if r is None:
+                return None
             if r.status == 0:
                 pts.append(r.x)
                 val = obj0[j] + float(e @ r.x)
-                if sense > 0:
-                    lo[j] = val
-                else:
-                    hi[j] = val
             elif r.status == 3:
-                if sense > 0:
-                    lo[j] = -np.inf
-                else:
-                    hi[j] = np.inf
-            else:  # infeasible after a feasible start: numerical trouble
+                val = -sense * np.inf
+            elif strict:  # infeasible after a feasible start
                 raise SolverError("highs", f"range LP infeasible after a feasible start: {r.message}", result=r)
+            else:
+                return None
+            if sense > 0:
+                lo[j] = val
+            else:
+                hi[j] = val
     return lo, hi, np.mean(pts, axis=0)
 
 
@@ -448,7 +467,7 @@ class ForwardModel:
         Wh = np.linalg.inv(Bh)
         self.nhat = nhat = N / np.linalg.norm(N, axis=0)
         self.fhat = fhat = F / np.linalg.norm(F, axis=0)
-        codes, used, colidx, size, sgn = _tables(K)
+        codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam = _tables(K)
         self.codes = codes
         self._codes = [tuple(r) for r in codes.tolist()]
         nm, D = used.shape
@@ -469,8 +488,7 @@ class ForwardModel:
         WC = Wh @ Call
         Gram = Rall @ WC
         w = float(np.max(np.abs(Wh).sum(axis=0)))  # |B^-1|_1 (scaled)
-        mask = used[:, :, None] & used[:, None, :]
-        M = np.where(mask, np.moveaxis(Gram[:, colidx], 0, 1), 0.0)
+        M = np.where(pair, Gram[:, colidx].transpose(1, 0, 2), 0.0)
         ar = np.arange(D)
         M[:, ar, ar] += (~used) * w
         # Invert every assignment: batched for those that can be regular (<= 3 velocity
@@ -493,7 +511,7 @@ class ForwardModel:
             if r < D:
                 self.null[i] = Vt[r:].T
         Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
-        VEL = np.moveaxis(WC[:, colidx], 0, 1) * used[:, None, :]
+        VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
         # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
         # (sticking) or sgn mu lam_n_k (sliding).
         inv_c = 1.0 / cnorm[colidx]
@@ -512,32 +530,35 @@ class ForwardModel:
         self.regular = (~singular).tolist()
         vfam = singular & ~vunique
         self.vfam = vfam.tolist()
-        # Everything as rows linear in the scaled command vh: v_o = Vmap vh, lam = Lmap vh, ...
-        Vmap = VEL @ Q + np.eye(3)[None]
-        Lmap = P @ Q
-        Gm = np.einsum("ik,mij->mkj", nhat, Vmap)  # unit-normal speeds
-        Sm = np.einsum("ik,mij->mkj", fhat, Vmap)  # unit sliding speeds
-        Ln, Lt = Lmap[:, :K], Lmap[:, K:]
-        mu3 = mu[None, :, None]
-        rows = np.stack([Gm, -Gm, Sm, -Sm, Ln, mu3 * Ln - Lt, mu3 * Ln + Lt], axis=2)  # (nm, K, 7, 3)
-        reg = ~singular[:, None]
-        eqonly = vfam[:, None]  # velocity families: only the equalities (consistency) are tested here
-        sep, stick = codes == SEP, codes == STICK
-        m_g = np.where(eqonly, ~sep, True)
-        m_s = np.where(eqonly, stick, stick | (codes == SLIDE_POS))
-        m_ms = np.where(eqonly, stick, stick | (codes == SLIDE_NEG))
-        m_ln = ~sep & reg
-        m_cone = stick & reg
-        masks = np.stack([m_g, ~sep, m_s, m_ms, m_ln, m_cone, m_cone], axis=2)
-        rows = (rows * masks[..., None]).reshape(nm, 7 * K, 3)
-        self.thr = -tol * np.maximum(1.0, np.abs(rows).sum(axis=2))
-        Rmap = np.einsum("ij,mjk->mik", Bh, Vmap - np.eye(3)[None])  # scaled reaction B (v_o - v_c)
-        NSmap = np.einsum("ik,mij->mkj", N, Vmap)
-        SSmap = np.einsum("ik,mij->mkj", F, Vmap)
-        out = np.concatenate([Vmap, Lmap, Rmap, NSmap, SSmap, Gm, Sm], axis=1)
-        self.nphys = 3 + 2 * K + 3 + 2 * K  # rows with a physical meaning (then unit speeds)
-        self.nout = out.shape[1]
-        self.Big = np.concatenate([out, rows], axis=1)
+        # Everything as rows linear in the scaled command vh: X = [Vmap; Lmap] with v_o = Vmap vh,
+        # lam = Lmap vh; then every output and test row is a fixed combination A @ X.
+        X = np.concatenate([VEL, P], axis=1) @ Q
+        X[:, 0, 0] += 1.0
+        X[:, 1, 1] += 1.0
+        X[:, 2, 2] += 1.0
+        nl = 3 + 2 * K
+        A = np.zeros((3 + 2 * K + 3 + 4 * K + 7 * K, nl))
+        A[:nl, :nl] = np.eye(nl)  # v_o, lam
+        A[nl:nl + 3, :3] = Bh  # reaction B (v_o - v_c) (minus B below), scaled
+        o = nl + 3
+        A[o:o + K, :3], A[o + K:o + 2 * K, :3] = N.T, F.T  # normal and sliding speeds
+        A[o + 2 * K:o + 3 * K, :3], A[o + 3 * K:o + 4 * K, :3] = nhat.T, fhat.T  # the same, unit rows
+        o += 4 * K
+        for k in range(K):  # the 7 test rows of contact k
+            r = o + 7 * k
+            A[r, :3], A[r + 1, :3] = nhat[:, k], -nhat[:, k]
+            A[r + 2, :3], A[r + 3, :3] = fhat[:, k], -fhat[:, k]
+            A[r + 4, 3 + k] = 1.0
+            A[r + 5, 3 + k], A[r + 5, 3 + K + k] = mu[k], -1.0
+            A[r + 6, 3 + k], A[r + 6, 3 + K + k] = mu[k], 1.0
+        Big = A @ X
+        Big[:, nl:nl + 3] -= Bh
+        self.nphys = nl + 3 + 2 * K  # rows with a physical meaning (then unit speeds, then tests)
+        self.nout = o
+        tests = np.where(vfam[:, None], t_fam, np.where(singular[:, None], t_sing, t_reg))
+        Big[:, o:] *= tests[:, :, None]
+        self.thr = -tol * np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
+        self.Big = Big
         self.phys = np.concatenate([np.ones(3), np.full(2 * K + 3, beta), np.ones(2 * K)])
         # Statically indeterminate assignments (unique velocity): the force family's constraints.
         self.fam: dict[int, tuple[Array, Array, Array]] = {}
@@ -676,29 +697,24 @@ class ForwardModel:
         for _, y, _, ex, _ in members:
             if ex and y is not None:
                 return self._solution_row(y, s, v)
-        failed: list[list[float]] = []
+        regular = [m for m in members if m[2] >= 0 and self.regular[m[2]]]
         for Vl, y, i, _, cls in members:
             if i >= 0 and y is not None and i in self.fam and cls == self._codes[i]:
+                # The implied modes are this assignment's: its prepared family is F(V).
                 Cl, Ld, CLd = self.fam[i]
                 lam0 = y[3:3 + 2 * K]
                 ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
                 if ff is not None:
                     return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
-                failed.append(Vl)
-        for Vl, y, i, _, _ in members:
-            if i >= 0 and y is not None and self.regular[i]:
-                V = np.array(Vl)
-                fv = self._force_family(V, vh)
-                if fv is not None:
-                    return self._solution(V, fv[0], fv[1], None, s, v)
-                return self._solution_row(y, s, v)  # valid by its own tests (tolerance corner)
-        for Vl, _, _, _, _ in members:
-            if Vl in failed:
-                continue
+                break
+        else:
+            Vl = (regular or members)[0][0]
             V = np.array(Vl)
             fv = self._force_family(V, vh)
             if fv is not None:
                 return self._solution(V, fv[0], fv[1], None, s, v)
+        if regular and regular[0][1] is not None:  # valid by its own tests (tolerance corner)
+            return self._solution_row(regular[0][1], s, v)
         return None
 
     def _family_forces(self, c0: Array, Cn: Array, lam0: Array,
@@ -870,16 +886,17 @@ class ForwardModel:
         v_o = V * s
         ln, lt = lam[:K] * fs, lam[K:] * fs
         reaction = self.N @ ln + self.F @ lt
-        tv = tol * max(1.0, float(np.max(np.abs(V))))
-        tf = tol * max(1.0, float(np.max(np.abs(lam))))
-        modes = self._labels(lam[:K].tolist(), tf, (V @ self.fhat).tolist(), tv)
+        Vl, ll = V.tolist(), lam.tolist()
+        tv = tol * max(1.0, abs(Vl[0]), abs(Vl[1]), abs(Vl[2]))
+        tf = tol * max([1.0] + [abs(x) for x in ll])
+        modes = self._labels(ll[:K], tf, (V @ self.fhat).tolist(), tv)
         lam_n_range = lam_t_range = v_o_range = None
         if rng is not None:
             lo, hi = rng
-            lam_n_range = np.stack([lo[:K], hi[:K]], axis=1) * fs
-            lam_t_range = np.stack([lo[K:], hi[K:]], axis=1) * fs
+            lam_n_range = np.column_stack([lo[:K], hi[:K]]) * fs
+            lam_t_range = np.column_stack([lo[K:], hi[K:]]) * fs
         if vrng is not None:
-            v_o_range = np.stack(vrng, axis=1) * s
+            v_o_range = np.column_stack(vrng) * s
         return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
 

@@ -222,8 +222,8 @@ def margins_from_state(state: ContactState, v_c: Array, modes: tuple[str, ...], 
 
     ang = _box_radius(angle_ok, K, math.pi / 4, 1e-7)
     pos = _box_radius(pos_ok, K, size, 1e-7 * size)
-    return Margins(True, pred.status == "unique", float(np.min(lam_n)), min(slide) if slide else math.inf,
-                   min(stick) if stick else math.inf, (float(mu_iv[0]), float(mu_iv[1])), exact, ang, pos, modes)
+    return Margins(True, pred.status == "unique", float(np.min(lam_n)), float(min(slide)) if slide else math.inf,
+                   float(min(stick)) if stick else math.inf, (float(mu_iv[0]), float(mu_iv[1])), exact, ang, pos, modes)
 
 
 def margins(problem: Problem, v_c: Array) -> Margins:

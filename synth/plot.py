@@ -128,10 +128,46 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     return fig
 
 
+def draw_command_arrows(ax: Any, problem: Problem, commands: list[tuple[str, Any, str]], *,
+                        pose: Pose | None = None) -> None:
+    """Translational parts ``(v_x, v_y)`` of commands as arrows at the reference point (for ``synth compare``).
+
+    ``commands`` lists ``(label, v, color)`` with ``v`` a velocity ``(v_x, v_y, v_q)``; all arrows
+    share one scale (the longest is ``0.6 * size``) and the legend gives each ``v_q``.
+    """
+    from matplotlib.lines import Line2D
+
+    pose = problem.start if pose is None else pose
+    vs = [np.asarray(v, dtype=float) for _, v, _ in commands]
+    longest = max((float(np.linalg.norm(v[:2])) for v in vs), default=0.0)
+    if longest <= 0:
+        return
+    scale = 0.6 * problem.size / longest
+    handles = []
+    for (label, _, color), v in zip(commands, vs, strict=True):
+        tip = (pose.x + scale * v[0], pose.y + scale * v[1])
+        ax.annotate("", xy=tip, xytext=(pose.x, pose.y),
+                    arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.3, "shrinkA": 0, "shrinkB": 0})
+        handles.append(Line2D([], [], color=color, lw=1.3, label=f"{label} (v_q {v[2] + 0.0:+.3g})"))
+    ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
+
+
+def figure_png(fig: Any, *, dpi: int | None = None) -> bytes:
+    """The figure as PNG bytes (no timestamp or software metadata); closes the figure."""
+    import io
+
+    plt = _mpl()
+    buf = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
 def _all_specs(problem: Problem, pose: Pose) -> list[Any]:
     from .detect import detect_contacts
 
     return detect_contacts(problem.mobile, problem.fixed, pose, 10 * problem.tol, problem.mu, problem.rho)
 
 
-__all__ = ["draw_contact_situation", "draw_simulation"]
+__all__ = ["draw_command_arrows", "draw_contact_situation", "draw_simulation", "figure_png"]

@@ -14,8 +14,10 @@ subject to, for every scenario and contact, ``n'_k . v_o^s = 0`` (contact held),
 ``v_f_k . v_o^s = 0`` (sticking contacts), ``sigma_k v_f_k . v_o^s >= s_min_k`` (sliding in the
 intended sense), ``lam_n >= f_min_k`` and ``|lam_t| <= mu lam_n``. ``lam^*`` is the target force
 distribution: the reaction ``g* = s * unit(sum_k beta_k d_k / |d_k|)`` (sticking contacts use
-``n'_k``), scaled so that ``|B^{-1} g*| = push``. With ``B = b I`` and no uncertainty the optimum
-is ``v_c = v_t - push * unit(...)``: the closed form of Props. 6 and 8.
+``n'_k``), scaled so that ``|B^{-1} g*| = push``. With ``B = b I``, no uncertainty and every contact
+sliding, the optimum is ``v_c = v_t - push * unit(...)``: the closed form of Props. 6 and 8. (For a
+sticking contact the QP aims at the cone's axis ``n'``, where Prop. 6 pushes along its edge ``e_plus``,
+which leaves no friction margin.)
 """
 
 from __future__ import annotations

@@ -30,13 +30,13 @@ from .detect import detect_contacts
 from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from .forward import predict
 from .polygon import point_depth
-from .problem import ContactSpec, Pose, Problem
+from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .progress import Progress
 from .state import ContactState
 
 Array = NDArray[np.float64]
 
-StopReason = Literal["goal", "lost-contact", "jammed", "step-limit", "no-solution", "ill-posed"]
+StopReason = Literal["goal", "contact", "lost-contact", "jammed", "step-limit", "no-solution", "ill-posed"]
 
 
 @dataclass(frozen=True)
@@ -62,8 +62,8 @@ class SimulationResult:
     Attributes
     ----------
     reason : str
-        Why it stopped: ``goal``, ``lost-contact``, ``jammed``, ``step-limit``, ``no-solution``
-        or ``ill-posed``.
+        Why it stopped: ``goal``, ``contact`` (with ``stop_on_contact``), ``lost-contact``,
+        ``jammed``, ``step-limit``, ``no-solution`` or ``ill-posed``.
     message : str
         Details.
     steps : list of Step
@@ -164,7 +164,8 @@ def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
 def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None = None, dt: float | None = None,
              max_steps: int | None = None, goal_tol: float | None = None, solver: str | None = None,
              ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None,
-             plant: Problem | None = None) -> SimulationResult:
+             plant: Problem | None = None, uncertainty: Uncertainty | None = None,
+             stop_on_contact: bool = False) -> SimulationResult:
     """Execute the compliant motion of ``problem`` from its start toward its goal.
 
     Parameters
@@ -194,6 +195,12 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         topology and contact features, perturbed geometry or friction): contacts are detected, the
         forward model solved and the motion integrated in ``plant``, while the commands are computed
         from ``problem`` at the measured pose. Default: ``problem`` itself.
+    uncertainty : Uncertainty, optional
+        For ``method="qp"``: the uncertainty set the robust QP is synthesized over at every step
+        (e.g. ``problem.uncertainty``). Default: nominal commands.
+    stop_on_contact : bool
+        Stop (reason ``contact``) at the first control step where a contact other than the desired
+        ones is detected, e.g. at the end of a free motion (``problem`` without contacts).
     """
     if method not in ("closed-form", "qp", "constant"):
         raise ValueError(f"method must be 'closed-form', 'qp' or 'constant', got {method!r}")
@@ -231,6 +238,10 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             found = [ContactSpec(c.type, c.mobile_index, c.fixed, c.fixed_index, mu_of.get(c.key(), c.mu))
                      for c in found]
             keys = {c.key() for c in found}
+            if stop_on_contact and keys - desired_keys:
+                names = ", ".join(sorted(_key(c) for c in found if c.key() not in desired_keys))
+                reason, message = "contact", f"new contact(s) {names} at step {i}"
+                break
             lost = desired_keys - keys
             if lost:
                 names = ", ".join(sorted(_key(c) for c in desired if c.key() in lost))
@@ -254,7 +265,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                     from .synthesize import synthesize_from_state
 
                     c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
-                                              uncertainty=None, solver=solver, tol=goal_tol * 1e-3, predict=False)
+                                              uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,
+                                              predict=False)
                     u, dmodes = c.v_c, c.desired_modes
             except (IllPosedError, InfeasibleError, SolverError) as exc:
                 reason, message = "ill-posed", f"no command at step {i}: {exc}"

@@ -10,7 +10,7 @@ the force split and the push that maximize the smallest normal force, within a p
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from .command import Command, SolverInfo, desired_modes, desired_velocity, sliding_sense
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import CommandQP, build_command_qp, force_targets, solve_qp
-from .scenarios import perturb_state, vertex_scenarios
+from .qp import CommandQP, build_command_qp, force_targets, reaction_columns, solve_qp
+from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
 Array = NDArray[np.float64]
@@ -37,51 +37,47 @@ def _fibonacci_sphere(n: int) -> Array:
 _SPHERE = _fibonacci_sphere(400)
 
 
-def _with_rows(qp: CommandQP, G_rows: list[Array], h_vals: list[float]) -> CommandQP:
-    if not G_rows:
+def _with_rows(qp: CommandQP, G: Array, h: Array) -> CommandQP:
+    """``qp`` with the inequality rows ``G x <= h`` appended (``G`` may be narrower than ``x``)."""
+    if G.shape[0] == 0:
         return qp
-    return replace(qp, G=np.vstack([qp.G] + [np.atleast_2d(r) for r in G_rows]), h=np.concatenate([qp.h, h_vals]))
+    Gf = np.zeros((G.shape[0], qp.n))
+    Gf[:, :G.shape[1]] = G
+    return replace(qp, G=np.vstack([qp.G, Gf]), h=np.concatenate([qp.h, h]))
 
 
-def _add_margin_variable(qp: CommandQP) -> CommandQP:
-    """Append variable ``t`` with ``lam_n >= t`` for every normal force."""
+def _add_margin_variable(qp: CommandQP, scale: float) -> CommandQP:
+    """Append a variable ``tau`` with ``lam_n >= scale * tau`` for every normal force."""
     n = qp.n
     P = np.zeros((n + 1, n + 1))
     P[:n, :n] = qp.P
     q = np.concatenate([qp.q, [0.0]])
     G = np.hstack([qp.G, np.zeros((qp.G.shape[0], 1))])
     A = np.hstack([qp.A, np.zeros((qp.A.shape[0], 1))])
-    rows = []
-    for c in qp.columns:
-        if c.kind == "n":
-            r = np.zeros(n + 1)
-            r[c.index] = -1.0
-            r[n] = 1.0
-            rows.append(r)
-    G = np.vstack([G, np.array(rows)])
-    h = np.concatenate([qp.h, np.zeros(len(rows))])
+    idx = [c.index for c in qp.columns if c.kind == "n"]
+    rows = np.zeros((len(idx), n + 1))
+    rows[np.arange(len(idx)), idx] = -1.0
+    rows[:, n] = scale
     V = [np.hstack([v, np.zeros((3, 1))]) for v in qp.velocity_maps]
-    return replace(qp, P=P, q=q, G=G, h=h, A=A, velocity_maps=V)
+    return replace(qp, P=P, q=q, G=np.vstack([G, rows]), h=np.concatenate([qp.h, np.zeros(len(idx))]), A=A,
+                   velocity_maps=V)
 
 
-def _push_budget_rows(qp: CommandQP, W: Array, Gnom: Array, start: int, push: float) -> tuple[list[Array], list[float]]:
-    """Polyhedral outer approximation of ``|W G lam^nominal| <= push`` (400 directions)."""
-    rows, vals = [], []
+def _push_budget(W: Array, Gnom: Array, push: float) -> tuple[Array, Array]:
+    """Rows ``a_i . (W G lam) <= push`` over 400 directions ``a_i``: an outer polyhedral approximation of
+    ``|B^-1 g_nominal| <= push`` (within 1 %), for the nominal scenario's forces (columns ``3..3+m``)."""
     m = Gnom.shape[1]
-    for a in _SPHERE:
-        r = np.zeros(qp.n)
-        r[start:start + m] = a @ W @ Gnom
-        rows.append(r)
-        vals.append(push)
-    return rows, vals
+    G = np.zeros((_SPHERE.shape[0], 3 + m))
+    G[:, 3:] = _SPHERE @ (W @ Gnom)
+    return G, np.full(_SPHERE.shape[0], push)
 
 
 def _jam_facet(st: ContactState, v_c: Array) -> Array | None:
-    """Normal ``h`` (unit) of the facet of the combined friction cone ``K`` that ``-B v_c`` is
-    closest to crossing, or None when ``K`` spans no proper cone."""
+    """Unit normal ``h`` of the facet of the combined friction cone ``K`` that ``-B v_c`` is closest to
+    leaving (``h . k >= 0`` on ``K``); None when ``K`` has no facet."""
     gens = [g.n_prime + s * g.mu * g.v_f for g in st.contacts for s in (1.0, -1.0)]
     Bv = st.damping @ v_c
-    best = None
+    best: tuple[float, Array] | None = None
     for i in range(len(gens)):
         for j in range(i + 1, len(gens)):
             h = np.cross(gens[i], gens[j])
@@ -90,11 +86,9 @@ def _jam_facet(st: ContactState, v_c: Array) -> Array | None:
                 continue
             h = h / nh
             d = np.array([h @ e for e in gens])
-            if np.all(d >= -1e-9):
-                pass
-            elif np.all(d <= 1e-9):
+            if np.all(d <= 1e-9):
                 h = -h
-            else:
+            elif not np.all(d >= -1e-9):
                 continue
             score = float(h @ Bv)
             if best is None or score > best[0]:
@@ -102,20 +96,43 @@ def _jam_facet(st: ContactState, v_c: Array) -> Array | None:
     return None if best is None else best[1]
 
 
-def _solution_has_modes(pred: Any, modes: tuple[str, ...]) -> bool:
-    return any(tuple(s.modes) == tuple(modes) for s in pred.solutions)
+def _jam_inevitable(st: ContactState, v_t: Array) -> bool:
+    """Whether ``-B v_t`` lies in the combined friction cone ``K``.
+
+    A command that slides at ``v_t`` has ``-B v_c = g - B v_t`` with ``g`` in ``K``; if ``-B v_t`` is in
+    ``K`` too, so is ``-B v_c``, and the jammed solution ``v_o = 0`` exists beside the sliding one
+    whatever the forces: the wedging condition.
+    """
+    from scipy.optimize import nnls
+
+    gens = np.array([g.n_prime + s * g.mu * g.v_f for g in st.contacts for s in (1.0, -1.0)]).T
+    target = -(st.damping @ v_t)
+    _, res = nnls(gens, target)
+    return bool(res <= 1e-9 * float(np.linalg.norm(target)))
 
 
 def _is_jam(sol: Any) -> bool:
     return all(m in ("stick", "separate") for m in sol.modes) and any(m == "stick" for m in sol.modes)
 
 
-def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push: float,
-                          beta: tuple[float, float] = (1.0, 1.0), uncertainty: Uncertainty | None = None,
-                          solver: str | None = None, maximize_margin: bool = False, force_weight: float = 0.1,
-                          force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
-                          predict: bool = True, require_unique: bool = True) -> Command:
-    """QP command at a prepared contact state (see :func:`synthesize`)."""
+@dataclass
+class _Setup:
+    """Everything the QP needs at one contact state."""
+
+    state: ContactState
+    v_t: Array
+    modes: tuple[str, ...]
+    targets: Array
+    scenarios: list[Scenario]
+    states: list[ContactState]
+    f_min: Array
+    s_min: Array
+    qp: CommandQP
+
+
+def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
+           uncertainty: Uncertainty | None, force_weight: float, force_margin: float, slide_margin: float,
+           tol: float) -> _Setup:
     K = len(state.contacts)
     p1 = state.pose.generalized(state.rho)
     v_t = desired_velocity(state.contacts, p1, p2, speed, tol=tol)
@@ -132,103 +149,144 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
     scen = vertex_scenarios(uncertainty, K)
     states = [perturb_state(state, sc) for sc in scen]
     robust = len(scen) > 1
-    nt = [t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"]
-    f_min = force_margin * np.array(nt) if robust else np.zeros(K)
+    nt = np.array([t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"])
+    f_min = force_margin * nt if robust else np.zeros(K)
     s_min = np.array([slide_margin * abs(float(g.v_f @ v_t)) for g in state.contacts]) if robust else np.zeros(K)
     qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min, s_min=s_min)
-    details: dict[str, Any] = {"scenarios": len(scen), "targets": targets.tolist(), "f_min": f_min.tolist(),
-                               "s_min": s_min.tolist(), "robust": robust}
-    use_margin = maximize_margin or (robust and K == 2)
-    W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
-    extra_rows: list[Array] = []
-    extra_h: list[float] = []
-    if use_margin:
-        from .qp import reaction_columns
+    return _Setup(state, v_t, modes, targets, scen, states, f_min, s_min, qp)
 
-        Gnom, _ = reaction_columns(states[0], modes)
-        rows, vals = _push_budget_rows(qp, W, Gnom, 3, push)
-        extra_rows, extra_h = rows, vals
-    info: SolverInfo | None = None
-    x: Array | None = None
-    for _attempt in range(6):
-        if use_margin:
-            qm = _add_margin_variable(qp)
-            qm = _with_rows(qm, [np.concatenate([r, [0.0]]) for r in extra_rows], extra_h)
-            P1 = 1e-9 * np.eye(qm.n)
-            q1 = np.zeros(qm.n)
-            q1[-1] = -1.0
-            x1, info = solve_qp(replace(qm, P=P1, q=q1), solver)
-            if x1 is None:
-                break
-            tstar = float(x1[-1])
-            details["normal_force_margin"] = tstar
-            qm2 = replace(qm, P=qm.P + 1e-9 * np.eye(qm.n))
-            row = np.zeros(qm.n)
-            row[-1] = -1.0
-            qm2 = _with_rows(qm2, [row], [-0.98 * tstar])
-            x2, info = solve_qp(qm2, solver)
-            x = None if x2 is None else x2[:-1]
-        else:
-            x, info = solve_qp(_with_rows(qp, extra_rows, extra_h), solver)
+
+def _solve(su: _Setup, extra_G: Array, extra_h: Array, solver: str | None,
+           use_margin: bool) -> tuple[Array | None, SolverInfo, float | None]:
+    """Solve the command QP (with extra rows); with ``use_margin`` first maximize the smallest normal force
+    ``lam_n >= lam_ref * tau`` with the nominal motion held at ``v_t`` (phase 1), then minimize the QP's
+    objective keeping ``tau >= 0.98 tau*`` (phase 2)."""
+    if not use_margin:
+        x, info = solve_qp(_with_rows(su.qp, extra_G, extra_h), solver)
+        return x, info, None
+    lam_ref = float(np.max(np.abs(su.targets)))
+    qm = _with_rows(_add_margin_variable(su.qp, lam_ref), extra_G, extra_h)
+    n = qm.n
+    q1 = np.zeros(n)
+    q1[-1] = -1.0
+    # phase 1 keeps the nominal motion at v_t, so that the force is not bought with speed
+    V0 = qm.velocity_maps[0]
+    ph1 = replace(qm, P=1e-3 * np.eye(n), q=q1, A=np.vstack([qm.A, V0]), b=np.concatenate([qm.b, su.v_t]))
+    x1, info = solve_qp(ph1, solver)
+    if x1 is None:
+        return None, info, None
+    tau = float(x1[-1])
+    row = np.zeros((1, n))
+    row[0, -1] = -1.0
+    qm2 = _with_rows(replace(qm, P=qm.P + 1e-9 * np.eye(n)), row, np.array([-0.98 * tau]))
+    x2, info = solve_qp(qm2, solver)
+    return (None if x2 is None else x2[:-1]), info, tau * lam_ref
+
+
+def feasible_fraction(state: ContactState, p2: Array, uncertainty: Uncertainty, *, speed: float, push: float,
+                      beta: tuple[float, ...] = (1.0, 1.0), solver: str | None = None, force_weight: float = 0.1,
+                      force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
+                      iterations: int = 20) -> float:
+    """Largest ``s`` in ``[0, 1]`` for which the scenario constraints over ``uncertainty.scaled(s)`` can be met
+    (bisection on the QP's feasibility)."""
+    mu_nom = float(state.contacts[0].mu)
+    lo, hi = 0.0, 1.0
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        su = _setup(state, p2, speed, push, beta, uncertainty.scaled(mid, mu_nom), force_weight, force_margin,
+                    slide_margin, tol)
+        x, _ = solve_qp(su.qp, solver)
         if x is None:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push: float,
+                          beta: tuple[float, ...] = (1.0, 1.0), uncertainty: Uncertainty | None = None,
+                          solver: str | None = None, maximize_margin: bool = False, force_weight: float = 0.1,
+                          force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
+                          predict: bool = True, require_unique: bool = True) -> Command:
+    """QP command at a prepared contact state (see :func:`synthesize`)."""
+    from .forward import predict as forward_predict
+
+    su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
+    K = len(state.contacts)
+    robust = len(su.scenarios) > 1
+    use_margin = maximize_margin or (robust and K == 2)
+    details: dict[str, Any] = {"scenarios": len(su.scenarios), "targets": su.targets.tolist(),
+                               "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
+    extra_G = np.zeros((0, 3))
+    extra_h = np.zeros(0)
+    if use_margin:
+        Gnom, _ = reaction_columns(su.states[0], su.modes)
+        W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
+        extra_G, extra_h = _push_budget(W, Gnom, push)
+    check = use_margin and (predict or require_unique)
+    bad: list[tuple[Scenario, list[list[str]]]] = []
+    x: Array | None = None
+    why = ""
+    for attempt in range(5):
+        x_new, info, margin = _solve(su, extra_G, extra_h, solver, use_margin)
+        if x_new is None:
+            if attempt > 0:
+                why = "excluding the jammed outcome is infeasible within the push budget"
+            break
+        x = x_new
+        details["normal_force_margin"] = margin
+        if not check:
             break
         v_c = x[:3]
-        if not (use_margin and require_unique):
-            break
-        added = False
-        for st in states:
-            from .forward import predict as fp
-
-            pred = fp(st, v_c)
-            if pred.status == "ambiguous" and any(_is_jam(s) for s in pred.solutions):
+        bad = []
+        cuts = []
+        for sc, st in zip(su.scenarios, su.states, strict=True):
+            pred = forward_predict(st, v_c)
+            if pred.status == "unique" and tuple(pred.solutions[0].modes) == su.modes:
+                continue
+            bad.append((sc, [list(s.modes) for s in pred.solutions]))
+            if any(_is_jam(s) for s in pred.solutions):
+                if _jam_inevitable(st, su.v_t):
+                    why = (f"at mu={sc.mu}, theta={sc.theta}, delta={sc.delta}, -B v_t lies inside the combined "
+                           "friction cone of the contacts (wedging): every command that slides at v_t can also jam")
+                    continue
                 h = _jam_facet(st, v_c)
                 if h is not None:
-                    r = np.zeros(qp.n)
-                    r[:3] = -(h @ st.damping)
-                    extra_rows.append(r)
-                    extra_h.append(-0.05 * float(np.linalg.norm(st.damping @ v_c)))
-                    added = True
-        if not added:
+                    cuts.append((-(h @ st.damping), -0.01 * float(np.linalg.norm(st.damping @ su.v_t))))
+        if not bad or not cuts or why:
             break
+        cut_G = np.zeros((len(cuts), extra_G.shape[1]))
+        cut_G[:, :3] = np.array([r for r, _ in cuts])
+        extra_G = np.vstack([extra_G, cut_G])
+        extra_h = np.concatenate([extra_h, [hv for _, hv in cuts]])
     if x is None:
-        assert info is not None
         if robust and uncertainty is not None:
-            largest = _largest_feasible(state, p2, uncertainty, speed=speed, push=push, beta=beta, solver=solver,
-                                        force_weight=force_weight, force_margin=force_margin,
-                                        slide_margin=slide_margin, tol=tol)
+            frac = feasible_fraction(state, p2, uncertainty, speed=speed, push=push, beta=beta, solver=solver,
+                                     force_weight=force_weight, force_margin=force_margin,
+                                     slide_margin=slide_margin, tol=tol)
+            best = uncertainty.scaled(frac, float(state.contacts[0].mu))
+            largest = {"fraction": frac, "mu": best.mu, "normal_angle": best.normal_angle,
+                       "position": best.position}
             raise InfeasibleError(
-                "no command keeps the desired modes (" + ", ".join(modes) + ") over the whole uncertainty set "
+                "no command keeps the desired modes (" + ", ".join(su.modes) + ") over the whole uncertainty set "
                 f"(mu {uncertainty.mu}, normal angle +-{uncertainty.normal_angle:g} rad, position "
-                f"+-{uncertainty.position:g}); the largest set that can be met is {largest['fraction']:.3g} of it: "
-                f"mu {largest['mu']}, normal_angle {largest['normal_angle']:.4g}, position {largest['position']:.4g}",
-                largest)
+                f"+-{uncertainty.position:g}); the largest set that can be met is {frac:.3g} of it: "
+                f"mu {best.mu}, normal_angle {best.normal_angle:.4g}, position {best.position:.4g}", largest)
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
     v_c = x[:3]
-    lam_by_s = []
-    for s in range(len(states)):
-        lam_by_s.append([float(x[c.index]) for c in qp.columns if c.s == s])
-    details["lam"] = lam_by_s
-    predicted = None
-    if predict:
-        from .forward import predict as fp
-
-        predicted = fp(state, v_c)
-        if use_margin:
-            amb = []
-            for sc, st in zip(scen, states, strict=True):
-                pr = fp(st, v_c)
-                if pr.status != "unique" or not _solution_has_modes(pr, modes):
-                    amb.append((sc, [list(s.modes) for s in pr.solutions]))
-            details["ambiguous_scenarios"] = len(amb)
-            if amb and require_unique:
-                sc, alts = amb[0]
-                err = InfeasibleError(
-                    f"the command cannot be made unique under the forward model: at {len(amb)} of {len(scen)} "
-                    f"scenarios the outcome is not only the desired modes {list(modes)} (first: mu={sc.mu}, "
-                    f"theta={sc.theta}, delta={sc.delta} gives {alts}); the jamming cone cannot be avoided within "
-                    "the push budget")
-                raise err
-    return Command("qp", v_c, v_t, v_c - v_t, modes, predicted, info, details)
+    details["lam"] = [[float(x[c.index]) for c in su.qp.columns if c.s == s] for s in range(len(su.states))]
+    predicted = forward_predict(state, v_c) if predict else None
+    cmd = Command("qp", v_c, su.v_t, v_c - su.v_t, su.modes, predicted, info, details)
+    if check:
+        details["ambiguous_scenarios"] = len(bad)
+        if bad and require_unique:
+            sc, alts = bad[0]
+            raise InfeasibleError(
+                f"the command cannot be made unique under the forward model: at {len(bad)} of {len(su.scenarios)} "
+                f"scenarios the outcome is not only the desired modes {list(su.modes)} (first: mu={sc.mu}, "
+                f"theta={sc.theta}, delta={sc.delta} gives {alts}): " + (why or "the alternative outcome could not "
+                "be excluded"), command=cmd)
+    return cmd
 
 
 def _kinds(modes: tuple[str, ...]) -> list[str]:
@@ -238,20 +296,6 @@ def _kinds(modes: tuple[str, ...]) -> list[str]:
         if sliding_sense(m) == 0:
             out.append("t")
     return out
-
-
-def _largest_feasible(state: ContactState, p2: Array, u: Uncertainty, **kw: Any) -> dict[str, Any]:
-    mu_nom = float(state.contacts[0].mu)
-    lo, hi = 0.0, 1.0
-    for _ in range(20):
-        mid = 0.5 * (lo + hi)
-        try:
-            synthesize_from_state(state, p2, uncertainty=u.scaled(mid, mu_nom), predict=False, **kw)
-            lo = mid
-        except (InfeasibleError, SolverError):
-            hi = mid
-    best = u.scaled(lo, mu_nom)
-    return {"fraction": lo, "mu": best.mu, "normal_angle": best.normal_angle, "position": best.position}
 
 
 def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False, maximize_margin: bool = False,

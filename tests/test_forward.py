@@ -1,0 +1,602 @@
+"""Tests of the exact forward model (synth.forward) against physics, the LCP method and known cases."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from synth import make_problem
+from synth.contact import ContactGeometry, basic_contact
+from synth.errors import IllPosedError, InputError, SynthError
+from synth.forward import ForwardModel, Prediction, Solution, predict
+from synth.lcp import solve_all
+from synth.polygon import Polygon
+from synth.problem import Pose
+from synth.state import ContactState, contact_state
+
+Array = NDArray[np.float64]
+ROOT = Path(__file__).resolve().parent.parent
+BOX_FILE = ROOT / "problems" / "box-on-table.toml"
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenes
+# ---------------------------------------------------------------------------------------------
+
+
+def box_state(mu: float = 0.3, damping: Any = 1.0) -> ContactState:
+    """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``."""
+    data = tomllib.loads(BOX_FILE.read_text())
+    data["mu"] = mu
+    data["damping"] = damping
+    for c in data["contacts"]:
+        c.pop("mu", None)
+    return contact_state(make_problem(data))
+
+
+def wedge_state(mu: float, phi: float = 0.2, a: float = 1.0, c: float = 0.5) -> ContactState:
+    """A 2a x 2c block tilted by ``phi`` between two vertical walls, touching both (two type-B contacts).
+
+    Its top-left corner is on the left wall, its bottom-right corner on the right wall. The line
+    between the contact points makes ``atan(0.27)`` with the walls' normals: the block can wedge
+    (self-lock) for ``mu`` above about 0.27.
+    """
+    xr = a * math.cos(phi) + c * math.sin(phi)
+    return contact_state(make_problem({
+        "mu": mu, "mobile": {"vertices": [[-a, -c], [a, -c], [a, c], [-a, c]]},
+        "fixed": [{"vertices": [[-5, -5], [-xr, -5], [-xr, 5], [-5, 5]]},
+                  {"vertices": [[xr, -5], [5, -5], [5, 5], [xr, 5]]}],
+        "start": {"x": 0, "y": 0, "phi": phi}, "goal": {"x": 0, "y": -1, "phi": phi},
+        "contacts": [{"type": "B", "mobile_vertex": 3, "fixed": 0, "fixed_edge": 1},
+                     {"type": "B", "mobile_vertex": 1, "fixed": 1, "fixed_edge": 3}]}))
+
+
+def lever_state(mu: float) -> ContactState:
+    """A triangle touching a table with a vertex far from its reference point (``r = (-3, 3)``, ``rho = 1``).
+
+    ``n' = (0, 1, 3)``, ``v_f = (1, 0, 3)``: ``n'.(n' - mu v_f) = 10 - 9 mu`` is negative for
+    ``mu > 10/9`` and zero at ``mu = 10/9`` (with ``B = I``).
+    """
+    return contact_state(make_problem({
+        "mu": mu, "rho": 1.0, "mobile": {"vertices": [[3, -3], [4, -2], [2, -2]]},
+        "fixed": [{"vertices": [[-10, -4], [10, -4], [10, -3], [-10, -3]]}],
+        "start": {"x": 0, "y": 0, "phi": 0}, "goal": {"x": 1, "y": 0, "phi": 0},
+        "contacts": [{"type": "B", "mobile_vertex": 0, "fixed": 0, "fixed_edge": 2}]}))
+
+
+def random_spd(rng: np.random.Generator) -> Array:
+    A = rng.normal(size=(3, 3))
+    return A @ A.T + rng.uniform(0.05, 1.0) * np.eye(3)
+
+
+def random_state(rng: np.random.Generator, K: int, mu_max: float = 1.2, spd: bool = True) -> ContactState:
+    """``K`` contacts with random normals, contact points and friction, and a random SPD damping."""
+    rho = float(rng.uniform(0.3, 1.5))
+    p = np.array(rng.normal(size=2))
+    cs = []
+    for _ in range(K):
+        a = float(rng.uniform(0, 2 * math.pi))
+        n = np.array([math.cos(a), math.sin(a)])
+        r = rng.normal(size=2) * rng.uniform(0.2, 2.0)
+        cs.append(ContactGeometry("B", n, a, 0.0, 0.0, p - r, r, 0.5, 1.0, rho, float(rng.uniform(0, mu_max))))
+    B = random_spd(rng) if spd else float(rng.uniform(0.2, 3.0)) * np.eye(3)
+    return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), float(rng.uniform(-1, 1))), rho)
+
+
+def polygon_state(rng: np.random.Generator, K: int) -> ContactState:
+    """``K`` basic contacts (types A and B) built by ``basic_contact`` from random convex polygons."""
+    def ngon(m: int, center: Array) -> Polygon:
+        ang = np.sort(rng.uniform(0, 2 * math.pi, size=m))
+        rad = rng.uniform(0.5, 1.5, size=m)
+        return Polygon(center + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1))
+
+    mobile = ngon(int(rng.integers(3, 7)), rng.normal(size=2) * 0.3)
+    pose = Pose(*(float(x) for x in rng.normal(size=3)))
+    rho = math.sqrt(float(np.mean(np.sum(mobile.vertices**2, axis=1))))
+    cs = []
+    for _ in range(K):
+        fixed = ngon(int(rng.integers(3, 6)), rng.normal(size=2) * 2)
+        kind = "A" if rng.random() < 0.5 else "B"
+        mi, fi = int(rng.integers(mobile.n)), int(rng.integers(fixed.n))
+        cs.append(basic_contact(mobile, fixed, kind, mi, fi, pose, rho, float(rng.uniform(0, 1.0))))
+    return ContactState(tuple(cs), random_spd(rng), pose, rho)
+
+
+# ---------------------------------------------------------------------------------------------
+# Checks in physical space
+# ---------------------------------------------------------------------------------------------
+
+
+def cross(a: Array, b: Array) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def check_physical(state: ContactState, v_c: Array, sol: Solution, rtol: float = 1e-7) -> None:
+    """Balance and Coulomb's law of ``sol`` rebuilt from the physical forces at the contact points."""
+    B = np.asarray(state.damping)
+    p = np.array([state.pose.x, state.pose.y])
+    rho = state.rho
+    sv = max(float(np.linalg.norm(v_c)), float(np.linalg.norm(sol.v_o)), 1e-300)
+    sf = float(np.linalg.norm(B, 2)) * sv + float(np.max(np.abs(sol.lam_n), initial=0.0))
+    force, torque = np.zeros(2), 0.0
+    omega = float(sol.v_o[2]) / rho
+    for k, g in enumerate(state.contacts):
+        n = np.asarray(g.n)
+        t = np.array([n[1], -n[0]])
+        c = np.asarray(g.c)
+        ln, lt = float(sol.lam_n[k]), float(sol.lam_t[k])
+        f = ln * n + lt * t
+        force += f
+        torque += cross(c - p, f)
+        d = c - p
+        v_pt = np.asarray(sol.v_o[:2]) + omega * np.array([-d[1], d[0]])  # material point at c
+        vn, vt = float(n @ v_pt), float(t @ v_pt)
+        mode = sol.modes[k]
+        assert ln >= -rtol * sf, (k, mode, ln)
+        if mode == "separate":
+            assert abs(ln) <= rtol * sf and abs(lt) <= rtol * sf, (k, ln, lt)
+            assert vn >= -rtol * sv, (k, vn)
+            continue
+        assert abs(vn) <= rtol * sv, (k, mode, vn)
+        if mode == "stick":
+            assert abs(vt) <= rtol * sv, (k, vt)
+            assert abs(lt) <= g.mu * ln + rtol * sf, (k, lt, ln)
+        else:
+            sense = 1.0 if mode == "slide+" else -1.0
+            assert sense * vt > 0, (k, mode, vt)
+            assert abs(lt + sense * g.mu * ln) <= rtol * sf, (k, mode, lt, ln)
+            assert lt * vt <= rtol * sf * sv, (k, "friction must oppose sliding")
+    generalized = np.array([force[0], force[1], torque / rho])
+    np.testing.assert_allclose(generalized, B @ (sol.v_o - v_c), atol=rtol * sf)
+    np.testing.assert_allclose(sol.reaction, generalized, atol=rtol * sf)
+    if sol.indeterminate and sol.lam_n_range is not None and sol.lam_t_range is not None:
+        t = rtol * sf
+        assert np.all(sol.lam_n_range[:, 0] - t <= sol.lam_n) and np.all(sol.lam_n <= sol.lam_n_range[:, 1] + t)
+        assert np.all(sol.lam_t_range[:, 0] - t <= sol.lam_t) and np.all(sol.lam_t <= sol.lam_t_range[:, 1] + t)
+
+
+def distinct(vs: list[Array], tol: float) -> list[Array]:
+    out: list[Array] = []
+    for v in vs:
+        if not any(float(np.max(np.abs(v - w))) <= tol for w in out):
+            out.append(v)
+    return out
+
+
+def check_against_lcp(state: ContactState, v_c: Array) -> Prediction:
+    """Same set of velocities as the LCP enumeration; the LCP's forces lie in predict's (ranges of) forces."""
+    pred = predict(state, v_c)
+    lcp = solve_all(state, v_c)
+    sv = max(1.0, float(np.linalg.norm(v_c)))
+    sf = float(np.linalg.norm(state.damping, 2)) * sv
+    tol = 1e-6 * sv
+    assert all(s.velocity_unique for s in pred.solutions)
+    pv = [s.v_o for s in pred.solutions]
+    lv = distinct([v for v, _, _ in lcp], tol)
+    assert len(distinct(pv, tol)) == len(pv), "predict reported one velocity twice"
+    assert len(lv) == len(pv), (pred.status, pv, lv)
+    for v, ln, lt in lcp:
+        match = [s for s in pred.solutions if float(np.max(np.abs(s.v_o - v))) <= tol]
+        assert len(match) == 1, (v, pv)
+        s = match[0]
+        if s.indeterminate:
+            assert s.lam_n_range is not None and s.lam_t_range is not None
+            t = 1e-6 * max(sf, 1.0)
+            assert np.all(s.lam_n_range[:, 0] - t <= ln) and np.all(ln <= s.lam_n_range[:, 1] + t)
+            assert np.all(s.lam_t_range[:, 0] - t <= lt) and np.all(lt <= s.lam_t_range[:, 1] + t)
+        else:
+            np.testing.assert_allclose(s.lam_n, ln, atol=1e-6 * max(sf, 1.0))
+            np.testing.assert_allclose(s.lam_t, lt, atol=1e-6 * max(sf, 1.0))
+    return pred
+
+
+# ---------------------------------------------------------------------------------------------
+# Physics and cross-checks on random problems
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("K", [1, 2, 3, 4])
+def test_every_solution_satisfies_balance_and_coulomb_in_physical_space(K: int) -> None:
+    """Every reported solution balances forces and torques and obeys Coulomb at the material points."""
+    rng = np.random.default_rng(100 + K)
+    n_sol = 0
+    for trial in range(60 if K < 4 else 25):
+        state = random_state(rng, K, mu_max=1.5) if trial % 2 else polygon_state(rng, K)
+        for _ in range(3):
+            v_c = rng.normal(size=3) * 10.0 ** rng.uniform(-2, 2)
+            pred = predict(state, v_c)
+            assert pred.status in ("unique", "ambiguous", "none")
+            assert (pred.status == "unique") == (len(pred.solutions) == 1 and pred.solutions[0].velocity_unique)
+            for sol in pred.solutions:
+                check_physical(state, v_c, sol)
+                n_sol += 1
+    assert n_sol > 0
+
+
+def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts() -> None:
+    """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (1-2 contacts)."""
+    rng = np.random.default_rng(7)
+    statuses: dict[str, int] = {}
+    for trial in range(150):
+        K = 1 + trial % 2
+        state = random_state(rng, K, mu_max=1.5) if trial % 3 else polygon_state(rng, K)
+        v_c = rng.normal(size=3)
+        pred = check_against_lcp(state, v_c)
+        statuses[pred.status] = statuses.get(pred.status, 0) + 1
+    assert statuses.get("ambiguous", 0) >= 3, statuses  # the sample covers ambiguity
+
+
+def test_solution_set_matches_lcp_on_random_problems_with_three_contacts() -> None:
+    """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (3 contacts)."""
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        state = random_state(rng, 3, mu_max=1.0)
+        check_against_lcp(state, rng.normal(size=3))
+
+
+def test_solution_set_matches_lcp_on_the_named_cases() -> None:
+    """Box, wedge and the n'.e <= 0 lever agree with the LCP enumeration."""
+    cases = [(box_state(), [1, -0.5, 0]), (box_state(), [0.2, -1, 0]), (box_state(), [0, 1, 0]),
+             (wedge_state(1.0), [0, -1, 0.3]), (wedge_state(1.0), [0, -1, 1.0]), (wedge_state(0.05), [0, -1, 1.0]),
+             (lever_state(1.5), [21 / 19, -17 / 19, 12 / 19])]
+    for state, v in cases:
+        check_against_lcp(state, np.array(v, dtype=float))
+
+
+def test_scaling_the_command_scales_every_solution() -> None:
+    """Solutions are positively homogeneous in v_c; scaling B scales the forces only."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        state = random_state(rng, 2, mu_max=1.5)
+        v_c = rng.normal(size=3)
+        base = predict(state, v_c)
+        for t in (1e-6, 1e6):
+            other = predict(state, t * v_c)
+            assert other.status == base.status
+            for a, b in zip(base.solutions, other.solutions, strict=True):
+                np.testing.assert_allclose(b.v_o, t * a.v_o, atol=1e-9 * t)
+                np.testing.assert_allclose(b.lam_n, t * a.lam_n, atol=1e-8 * t * max(1.0, float(np.max(a.lam_n))))
+                assert a.modes == b.modes
+        heavy = predict(replace(state, damping=state.damping * 1e3), v_c)
+        assert heavy.status == base.status
+        for a, b in zip(base.solutions, heavy.solutions, strict=True):
+            np.testing.assert_allclose(b.v_o, a.v_o, atol=1e-9)
+            np.testing.assert_allclose(b.lam_t, 1e3 * a.lam_t, atol=1e-6 * max(1.0, float(np.max(np.abs(a.lam_t)))))
+
+
+def test_prepared_model_and_cached_predict_agree() -> None:
+    """ForwardModel(state).predict equals predict(state, ...), called repeatedly and alternately."""
+    rng = np.random.default_rng(5)
+    states = [random_state(rng, 2) for _ in range(3)]
+    for i in range(12):
+        st = states[i % 3]
+        v = rng.normal(size=3)
+        a, b = predict(st, v), ForwardModel(st).predict(v)
+        assert a.to_dict() == b.to_dict()
+
+
+# ---------------------------------------------------------------------------------------------
+# Known cases
+# ---------------------------------------------------------------------------------------------
+
+
+def test_box_pushed_inside_the_friction_cone_sticks() -> None:
+    """Box pushed down and slightly sideways: both corners stick, v_o = 0, the tangential split is indeterminate."""
+    st = box_state(0.3)
+    sol = predict(st, [0.2, -1, 0]).unique()
+    assert sol.modes == ("stick", "stick")
+    np.testing.assert_allclose(sol.v_o, 0, atol=1e-12)
+    np.testing.assert_allclose(sol.lam_n, [0.45, 0.55], atol=1e-12)  # torque balance fixes the normal forces
+    assert sol.indeterminate and sol.lam_t_range is not None
+    assert float(np.sum(sol.lam_t)) == pytest.approx(-0.2)
+    np.testing.assert_allclose(sol.lam_t_range, [[-0.135, -0.035], [-0.165, -0.065]], atol=1e-9)
+
+
+@pytest.mark.parametrize(("sense", "mode"), [(1.0, "slide+"), (-1.0, "slide-")])
+def test_box_pushed_outside_the_friction_cone_slides_in_the_right_sense(sense: float, mode: str) -> None:
+    """Box pushed outside the cone slides along the push with lam_t = -sign(v_t) mu lam_n at both corners."""
+    st = box_state(0.3)
+    sol = predict(st, [sense * 1.0, -0.5, 0]).unique()
+    assert sol.modes == (mode, mode)
+    np.testing.assert_allclose(sol.v_o, [sense * (1 - 0.3 * 0.5), 0, 0], atol=1e-12)
+    np.testing.assert_allclose(sol.lam_t, -sense * 0.3 * sol.lam_n, atol=1e-12)
+    assert float(np.sum(sol.lam_n)) == pytest.approx(0.5)
+    assert not sol.indeterminate
+
+
+def test_box_pulled_away_separates() -> None:
+    """Pulling the box up separates both contacts: v_o = v_c, no force."""
+    sol = predict(box_state(0.3), [0.3, 1.0, 0.2]).unique()
+    assert sol.modes == ("separate", "separate")
+    np.testing.assert_allclose(sol.v_o, [0.3, 1.0, 0.2])
+    np.testing.assert_allclose(sol.reaction, 0)
+
+
+def test_wedge_jams_at_high_friction_with_indeterminate_squeeze() -> None:
+    """A block wedged between two walls, pushed down and turned into the walls, jams at mu = 1."""
+    sol = predict(wedge_state(1.0), [0, -1, 1.0]).unique()
+    assert sol.modes == ("stick", "stick")
+    np.testing.assert_allclose(sol.v_o, 0, atol=1e-12)
+    assert sol.indeterminate and sol.lam_n_range is not None
+    assert np.all(np.isinf(sol.lam_n_range[:, 1]))  # any internal squeeze balances itself
+    assert np.all(sol.lam_n_range[:, 0] > 0)
+
+
+def test_wedge_slides_at_low_friction() -> None:
+    """The same push at mu = 0.05 slides the block down, both contacts sliding against the slip."""
+    sol = predict(wedge_state(0.05), [0, -1, 1.0]).unique()
+    assert sol.modes == ("slide+", "slide-")
+    assert sol.v_o[1] < -0.5
+    np.testing.assert_allclose(sol.v_o[[0, 2]], 0, atol=1e-12)
+    assert not sol.indeterminate
+
+
+def test_peg_in_hole_at_mu_one_is_ambiguous_jammed_beside_sliding() -> None:
+    """At mu = 1 a smaller turn lets the wedged block both jam (v_o = 0) and slide down."""
+    pred = predict(wedge_state(1.0), [0, -1, 0.3])
+    assert pred.status == "ambiguous" and len(pred.solutions) == 2
+    jam = [s for s in pred.solutions if np.allclose(s.v_o, 0, atol=1e-12)]
+    slide = [s for s in pred.solutions if not np.allclose(s.v_o, 0, atol=1e-12)]
+    assert len(jam) == 1 and jam[0].modes == ("stick", "stick") and jam[0].indeterminate
+    assert len(slide) == 1 and slide[0].modes == ("slide+", "slide-") and slide[0].v_o[1] < 0
+    with pytest.raises(IllPosedError, match="ambiguous"):
+        pred.unique()
+
+
+def test_contact_with_negative_n_dot_e_admits_separate_stick_and_slide_at_once() -> None:
+    """With n'.e_minus < 0 (|r| = 3 rho, mu = 1.5) one command has separating, sticking and sliding solutions."""
+    st = lever_state(1.5)
+    assert st.contacts[0].ne_minus < 0
+    v_c = np.array([21, -17, 12]) / 19  # n'.v_c = 1, v_f.v_c = 3
+    pred = predict(st, v_c)
+    assert pred.status == "ambiguous"
+    assert sorted(s.modes[0] for s in pred.solutions) == ["separate", "slide+", "stick"]
+    by_mode = {s.modes[0]: s for s in pred.solutions}
+    np.testing.assert_allclose(by_mode["separate"].v_o, v_c)
+    np.testing.assert_allclose(by_mode["stick"].v_o, 0, atol=1e-12)
+    np.testing.assert_allclose(by_mode["stick"].lam_n, [17 / 19])
+    np.testing.assert_allclose(by_mode["slide+"].lam_n, [2 / 7])  # n'.v_c / -n'.(n' - mu v_f) = 1 / 3.5
+    for s in pred.solutions:
+        check_physical(st, v_c, s)
+
+
+def test_degenerate_sliding_gives_a_velocity_family() -> None:
+    """With n'^T B^-1 (n' - mu v_f) = 0 and a tangent command, the sliding velocities form a segment."""
+    st = lever_state(10 / 9)
+    v_c = np.array([1.0, 0.0, 0.0]) - 0.0 * np.array([0.0, 1.0, 3.0])  # n'.v_c = 0, v_f.v_c = 1
+    pred = predict(st, v_c)
+    assert pred.status == "ambiguous" and len(pred.solutions) == 1
+    fam = pred.solutions[0]
+    assert not fam.velocity_unique and fam.indeterminate and fam.v_o_range is not None
+    # v_o = v_c + lam_n (n' - mu v_f) for 0 <= lam_n <= 9/19 (where the slip v_f.v_o reaches 0)
+    e = np.array([0, 1, 3]) - 10 / 9 * np.array([1, 0, 3])
+    ends = np.stack([v_c, v_c + 9 / 19 * e], axis=1)
+    np.testing.assert_allclose(fam.v_o_range, np.sort(ends, axis=1), atol=1e-9)
+    assert fam.lam_n_range is not None
+    np.testing.assert_allclose(fam.lam_n_range, [[0, 9 / 19]], atol=1e-9)
+    check_physical(st, v_c, fam)
+    with pytest.raises(IllPosedError):
+        pred.unique()
+
+
+# ---------------------------------------------------------------------------------------------
+# Propositions 3 and 4 (one contact, B = b I)
+# ---------------------------------------------------------------------------------------------
+
+
+def paper_reaction(g: ContactGeometry, g_A: Array) -> Array:
+    """Prop. 3: -g_f inside the generalized cone, else -g_f projected along t_p onto the cone edge.
+
+    ``g_f`` is the component of ``g_A`` in the friction plane (normal ``t_r``); the plane is
+    spanned by ``n_hat`` and ``t_p = n_hat x t_r_hat``, the cone by ``n' +- mu v_f``.
+    """
+    n_prime = np.array([g.n[0], g.n[1], (g.n[0] * g.r[1] - g.n[1] * g.r[0]) / g.rho])
+    v_f = np.array([g.n[1], -g.n[0], (g.n[0] * g.r[0] + g.n[1] * g.r[1]) / g.rho])
+    t_r = np.array([-g.r[1], g.r[0], g.rho])
+    n_hat, tr_hat = n_prime / np.linalg.norm(n_prime), t_r / np.linalg.norm(t_r)
+    t_p = np.cross(n_hat, tr_hat)
+    g_f = g_A - (g_A @ tr_hat) * tr_hat
+    a, c = -float(g_f @ n_hat), -float(g_f @ t_p)  # -g_f in the (n_hat, t_p) plane; a > 0 pushes in
+    edges = [u / np.linalg.norm(u) for u in (n_prime + g.mu * v_f, n_prime - g.mu * v_f)]
+    slopes = [float(e @ t_p) / float(e @ n_hat) for e in edges]
+    lo, hi = min(slopes), max(slopes)
+    if lo <= c / a <= hi:
+        return np.asarray(-g_f)
+    e = edges[int(np.argmax(slopes))] if c / a > hi else edges[int(np.argmin(slopes))]
+    return np.asarray(a / float(e @ n_hat) * e)
+
+
+def test_propositions_3_and_4_for_one_contact_with_scalar_damping() -> None:
+    """Reaction = Prop. 3's decomposition of g_A = b v_c; b v_o = g_A + g_R lies in the tangent plane (Prop. 4)."""
+    rng = np.random.default_rng(34)
+    n_done = n_stick = 0
+    while n_done < 150:
+        st = random_state(rng, 1, mu_max=1.0, spd=False)
+        g = st.contacts[0]
+        if min(g.ne_plus, g.ne_minus) <= 0.05:
+            continue
+        b = float(st.damping[0, 0])
+        v_c = rng.normal(size=3)
+        if float(g.n_prime @ v_c) >= 0:
+            v_c = v_c - 2 * float(g.n_prime @ v_c) / float(g.n_prime @ g.n_prime) * g.n_prime  # push in
+        g_A = b * v_c
+        g_R = paper_reaction(g, g_A)
+        g_N = g_A + g_R
+        assert abs(float(g.n_prime @ g_N)) <= 1e-9 * np.linalg.norm(g_A) * np.linalg.norm(g.n_prime)
+        sol = predict(st, v_c).unique()
+        np.testing.assert_allclose(sol.reaction, g_R, atol=1e-9 * np.linalg.norm(g_A))
+        np.testing.assert_allclose(b * sol.v_o, g_N, atol=1e-9 * np.linalg.norm(g_A))
+        n_stick += sol.modes == ("stick",)
+        n_done += 1
+    assert 10 < n_stick < 140  # both branches of Prop. 3 are exercised
+
+
+def test_pulling_away_from_one_contact_has_no_reaction() -> None:
+    """g_A pointing out of the C-face (n'.v_c > 0) gives no reaction: the net force is g_A."""
+    rng = np.random.default_rng(35)
+    for _ in range(30):
+        st = random_state(rng, 1, mu_max=1.0, spd=False)
+        g = st.contacts[0]
+        if min(g.ne_plus, g.ne_minus) <= 0.05:
+            continue
+        v_c = rng.normal(size=3)
+        v_c = v_c + (abs(float(g.n_prime @ v_c)) + 0.1) * g.n_prime / float(g.n_prime @ g.n_prime)
+        sol = predict(st, v_c).unique()
+        assert sol.modes == ("separate",)
+        np.testing.assert_allclose(sol.v_o, v_c)
+
+
+# ---------------------------------------------------------------------------------------------
+# Mode boundaries
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e-13, -1e-13])
+def test_command_on_the_cone_edge_is_reported_once(offset: float) -> None:
+    """A push exactly along (or within rounding of) a cone edge gives one solution, neither lost nor doubled."""
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        st = random_state(rng, 1, mu_max=1.0)
+        g = st.contacts[0]
+        if min(g.ne_plus, g.ne_minus) <= 0.05:
+            continue
+        e = g.n_prime - g.mu * g.v_f
+        v_c = -np.linalg.solve(st.damping, e)  # B v_c = -e: the balance holds with lam = (1, -mu), v_o = 0
+        v_c = v_c + offset * np.linalg.norm(v_c) * g.v_f
+        pred = predict(st, v_c)
+        assert pred.status == "unique", [(s.modes, s.v_o) for s in pred.solutions]
+        sol = pred.solutions[0]
+        np.testing.assert_allclose(sol.v_o, 0, atol=1e-9 * np.linalg.norm(v_c))
+        np.testing.assert_allclose([sol.lam_n[0], sol.lam_t[0]], [1, -g.mu], atol=1e-8)
+    box = predict(box_state(0.3), [0.3, -1.0, 0.0])  # the box's face contact exactly on its cone edge
+    assert box.status == "unique" and box.solutions[0].modes == ("stick", "stick")
+    np.testing.assert_allclose(box.solutions[0].lam_t, -0.3 * box.solutions[0].lam_n, atol=1e-12)
+
+
+def test_tangent_command_keeps_contact_without_force() -> None:
+    """A command in the tangent plane (n'.v_c = 0) is followed exactly, with zero contact force."""
+    rng = np.random.default_rng(9)
+    for _ in range(20):
+        st = random_state(rng, 1, mu_max=1.0)
+        g = st.contacts[0]
+        v = rng.normal(size=3)
+        v_c = v - float(g.n_prime @ v) / float(g.n_prime @ g.n_prime) * g.n_prime
+        pred = predict(st, v_c)
+        sols = [s for s in pred.solutions if np.allclose(s.v_o, v_c, atol=1e-9)]
+        assert len(sols) == 1 and sols[0].modes == ("separate",)
+        np.testing.assert_allclose(sols[0].reaction, 0, atol=1e-12)
+        for s in pred.solutions:
+            check_physical(st, v_c, s)
+    sol = predict(box_state(0.3), [1.0, 0.0, 0.0]).unique()
+    np.testing.assert_allclose(sol.v_o, [1, 0, 0])
+    assert sol.modes == ("separate", "separate")
+
+
+@pytest.mark.parametrize("K", [0, 1, 2, 3, 4])
+def test_zero_command_gives_rest_without_force(K: int) -> None:
+    """v_c = 0: the object stays at rest with no contact force (0 to 4 contacts)."""
+    rng = np.random.default_rng(40 + K)
+    for _ in range(5):
+        st = random_state(rng, K, mu_max=0.8)
+        pred = predict(st, np.zeros(3))
+        rest = [s for s in pred.solutions if np.allclose(s.v_o, 0)]
+        assert len(rest) == 1
+        np.testing.assert_allclose(rest[0].lam_n, 0)
+        np.testing.assert_allclose(rest[0].lam_t, 0)
+        assert rest[0].modes == ("separate",) * K
+    sol = predict(box_state(), [0, 0, 0]).unique()
+    assert not sol.indeterminate  # the family of the two sticking corners collapses to zero force
+
+
+def test_no_contacts_moves_as_commanded() -> None:
+    """Without contacts v_o = v_c."""
+    st = ContactState((), np.eye(3), Pose(0, 0, 0), 1.0)
+    sol = predict(st, [1, 2, 3]).unique()
+    np.testing.assert_allclose(sol.v_o, [1, 2, 3])
+    assert sol.modes == ()
+
+
+# ---------------------------------------------------------------------------------------------
+# API and input errors
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("bad", [[1.0, 2.0], [[1.0, 2.0, 3.0]], [1.0, math.nan, 0.0], [math.inf, 0, 0], "abc",
+                                 None])
+def test_bad_command_raises_a_clear_value_error(bad: Any) -> None:
+    """A command that is not three finite numbers raises InputError (a ValueError and SynthError)."""
+    with pytest.raises(InputError, match="commanded velocity") as info:
+        predict(box_state(), bad)
+    assert isinstance(info.value, ValueError) and isinstance(info.value, SynthError)
+
+
+def test_bad_state_or_tolerance_raises_input_error() -> None:
+    """Five contacts, a damping that is not SPD, or a bad tol raise InputError."""
+    rng = np.random.default_rng(1)
+    with pytest.raises(InputError, match="at most 4"):
+        predict(random_state(rng, 5), [0, -1, 0])
+    st = box_state()
+    with pytest.raises(InputError, match="positive definite"):
+        predict(replace(st, damping=np.diag([1.0, -1.0, 1.0])), [0, -1, 0])
+    with pytest.raises(InputError, match="symmetric"):
+        predict(replace(st, damping=np.array([[1.0, 0.5, 0], [0, 1, 0], [0, 0, 1]])), [0, -1, 0])
+    for tol in (0.0, -1e-9, math.nan, 1.0):
+        with pytest.raises(InputError, match="tol"):
+            predict(st, [0, -1, 0], tol=tol)
+
+
+def test_prediction_unique_and_to_dict() -> None:
+    """unique() returns the single solution or raises IllPosedError; to_dict() is strict JSON."""
+    pred = predict(box_state(), [1, -0.5, 0])
+    d = pred.to_dict()
+    assert d["status"] == "unique" and set(d["solutions"][0]) >= {"v_o", "modes", "lam_n", "lam_t", "reaction",
+                                                                  "indeterminate"}
+    json.dumps(d, allow_nan=False)
+    jam = predict(wedge_state(1.0), [0, -1, 1.0]).to_dict()
+    assert jam["solutions"][0]["lam_n_range"][0][1] is None  # unbounded end
+    json.dumps(jam, allow_nan=False)
+    with pytest.raises(IllPosedError, match="no quasi-static solution"):
+        Prediction("none", ()).unique()
+
+
+# ---------------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------------
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "synth", *args], capture_output=True, text=True, cwd=ROOT,
+                          timeout=120)
+
+
+def test_cli_predict_json() -> None:
+    """`synth predict problems/box-on-table.toml --velocity 1,-0.5,0 --json` prints the prediction."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity", "1,-0.5,0", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["status"] == "unique"
+    (sol,) = d["solutions"]
+    assert sol["modes"] == ["slide+", "slide+"]
+    np.testing.assert_allclose(sol["v_o"], [0.85, 0, 0], atol=1e-12)
+    assert set(sol) >= {"v_o", "modes", "lam_n", "lam_t", "reaction"}
+
+
+def test_cli_predict_table_and_bad_velocity() -> None:
+    """The human output is a table of modes and forces; a bad --velocity is an argparse error, not a traceback."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity", "0.2,-1,0")
+    assert r.returncode == 0, r.stderr
+    assert "unique" in r.stdout and "stick" in r.stdout and "forces indeterminate" in r.stdout
+    for bad in ("1,2", "1,x,0", "1,nan,0"):
+        r = run_cli("predict", "problems/box-on-table.toml", "--velocity", bad)
+        assert r.returncode == 2
+        assert "--velocity" in r.stderr and "Traceback" not in r.stderr
