@@ -214,6 +214,24 @@ def point_depth(poly: Array, p: Array) -> float:
     return best if inside else -best
 
 
+def points_depth(poly: Array, pts: Array) -> Array:
+    """Signed depth of every point of ``pts`` (shape (k, 2)) in the CCW polygon ``poly`` (shape (n, 2)):
+    distance to the boundary, positive inside and negative outside, shape (k,) [length]."""
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    d = b - a
+    px, py = pts[:, 0:1], pts[:, 1:2]
+    crosses = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xint = a[None, :, 0] + (py - a[None, :, 1]) * d[None, :, 0] / d[None, :, 1]
+    inside = (np.count_nonzero(crosses & (xint > px), axis=1) % 2) == 1
+    rel = pts[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("pek,ek->pe", rel, d) / np.einsum("ek,ek->e", d, d)[None, :], 0.0, 1.0)
+    diff = rel - t[..., None] * d[None, :, :]
+    dist = np.sqrt(np.min(np.einsum("pek,pek->pe", diff, diff), axis=1))
+    return np.where(inside, dist, -dist)
+
+
 def penetration(p: Array, q: Array, tol: float) -> str | None:
     """Describe how polygons ``p`` and ``q`` (vertex arrays, CCW) overlap by more than ``tol``.
 

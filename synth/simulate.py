@@ -29,7 +29,7 @@ from .contact import contact_geometry
 from .detect import detect_contacts
 from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from .forward import predict
-from .polygon import point_depth
+from .polygon import points_depth
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .progress import Progress
 from .state import ContactState
@@ -140,10 +140,8 @@ def penetration_depth(problem: Problem, pose: Pose) -> float:
     world = problem.mobile.transformed(pose.x, pose.y, pose.phi)
     worst = 0.0
     for f in problem.fixed:
-        for v in world:
-            worst = max(worst, point_depth(f.vertices, v))
-        for v in f.vertices:
-            worst = max(worst, point_depth(world, v))
+        worst = max(worst, float(np.max(points_depth(f.vertices, world))),
+                    float(np.max(points_depth(world, f.vertices))))
     return worst
 
 
