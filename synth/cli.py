@@ -161,7 +161,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     v_c = _parse_vec(args.velocity, "--velocity") if args.velocity else None
     method = "constant" if v_c is not None else args.method
     res = simulate(problem, method, v_c=v_c, dt=args.dt, max_steps=args.max_steps, solver=args.solver,
-                   progress=True, ambiguity=args.ambiguity)
+                   progress=True, ambiguity=args.ambiguity,
+                   uncertainty=None if args.nominal else problem.uncertainty)
     summary = res.summary()
     if args.out:
         out = Path(args.out)
@@ -304,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=float, default=None, help="control period [s] (default 0.01 size/speed)")
     s.add_argument("--max-steps", type=int, default=None)
     s.add_argument("--solver", default=None)
+    s.add_argument("--nominal", action="store_true", help="qp: ignore [uncertainty]")
     s.add_argument("--ambiguity", choices=["pessimistic", "desired"], default="pessimistic",
                    help="which forward solution to follow when there are several")
     s.add_argument("--out", default=None, metavar="DIR", help="write the trajectory and a picture here")

@@ -62,8 +62,12 @@ def geometry_text(problem: Problem, d: dict[str, Any]) -> str:
 def _num(x: Any) -> str:
     if x is None:
         return "-"
+    if isinstance(x, bool):
+        return str(x)
     if isinstance(x, float):
         return f"{x:.4g}"
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_num(v) for v in x) + "]"
     return str(x)
 
 
@@ -89,15 +93,15 @@ def margins_table(problem: Problem, out: dict[str, Any]) -> str:
     """Closed form and QP margins side by side."""
     keys = ["holds", "unique", "min_normal_force", "sliding_speed_margin", "stick_friction_margin", "mu_interval",
             "normal_angle", "position"]
-    lines = [f"{problem.path}", f"  {'':24s}{'closed-form':>26s}{'qp':>26s}"]
+    lines = [f"{problem.path}", f"  {'':24s}{'closed-form':>30s}{'qp':>30s}"]
     cols = []
     for name in ("closed-form", "qp"):
         d = out[name]
         cols.append(d.get("margins", {}) if "error" not in d else {k: "error" for k in keys})
-    lines.append(f"  {'v_c':24s}" + "".join(f"{_fmt(out[n]['v_c']) if 'v_c' in out[n] else 'error':>26s}"
+    lines.append(f"  {'v_c':24s}" + "".join(f"{_fmt(out[n]['v_c']) if 'v_c' in out[n] else 'error':>30s}"
                                           for n in ("closed-form", "qp")))
     for k in keys:
-        lines.append(f"  {k:24s}" + "".join(f"{_num(c.get(k)):>26s}" for c in cols))
+        lines.append(f"  {k:24s}" + "".join(f"{_num(c.get(k)):>30s}" for c in cols))
     for name in ("closed-form", "qp"):
         if "error" in out[name]:
             lines.append(f"  {name}: {out[name]['error']}")

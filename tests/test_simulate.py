@@ -26,13 +26,22 @@ def _free_box(y: float, phi: float = 0.0, mu: float = 0.3, goal=(0.0, 0.25, 0.0)
                          "goal": {"x": goal[0], "y": goal[1], "phi": goal[2]}})
 
 
+#: Problems built to fail with some method, and how (the pessimistic ambiguity rule follows the jam).
+EXPECTED = {("peg-in-hole-wedging-mu1", "closed-form"): "jammed", ("peg-in-hole-wedging-mu1", "qp"): "jammed"}
+
+
 @pytest.mark.parametrize("method", ["closed-form", "qp"])
 @pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])
 def test_problem_files_reach_goal_without_penetration(path, method):
-    """Every problems/ file reaches its goal in closed loop, with penetration below 1e-6 of the object's size."""
+    """Every problems/ file reaches its goal in closed loop (unless built to jam), with penetration below
+    1e-6 of the object's size."""
     pr = load_problem(path)
     res = simulate(pr, method)
-    assert res.reached_goal, res.message
+    expected = EXPECTED.get((path.stem, method), "goal")
+    assert res.reason == expected, res.message
+    assert res.max_penetration <= 1e-6 * pr.size
+    if expected != "goal":
+        return
     assert res.max_penetration <= 1e-6 * pr.size
     assert all(s.penetration <= 1e-6 * pr.size for s in res.steps)
     assert res.final_error <= 1e-3 * pr.size

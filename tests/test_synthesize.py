@@ -182,3 +182,47 @@ def test_unknown_solver_is_a_clear_error():
     """An unknown backend name raises SolverError listing the installed backends."""
     with pytest.raises(SolverError, match="installed QP backends: .*daqp"):
         synthesize(_corner(0.3), solver="nope")
+
+
+def test_wedging_peg_file_closed_form_ambiguous_qp_unique():
+    """problems/peg-in-hole-wedging-mu1: the closed form can jam beside sliding; the margin QP's outcome is unique."""
+    pr = load_problem(ROOT / "problems" / "peg-in-hole-wedging-mu1.toml")
+    cf = closed_form_command(pr)
+    assert cf.predicted.status == "ambiguous"
+    assert any(all(m == "stick" for m in s.modes) for s in cf.predicted.solutions)
+    qp = synthesize(pr, maximize_margin=True)
+    assert qp.predicted.status == "unique" and tuple(qp.predicted.solutions[0].modes) == qp.desired_modes
+    assert np.allclose(qp.predicted.solutions[0].v_o, qp.v_t, rtol=0.05, atol=0.05 * np.linalg.norm(qp.v_t))
+
+
+def test_wedging_under_uncertainty_says_why_it_cannot_be_unique():
+    """With mu up to 1.1 the wedge cannot be avoided: the error names the wedging condition."""
+    pr = load_problem(ROOT / "problems" / "peg-in-hole-wedging-mu1.toml")
+    pr = replace(pr, uncertainty=Uncertainty(mu=(0.9, 1.1), normal_angle=0.005, position=0.001))
+    with pytest.raises(InfeasibleError, match="wedging") as info:
+        synthesize(pr)
+    assert info.value.command is not None
+
+
+def test_uncertain_corner_file_closed_form_loses_mode_qp_keeps_it():
+    """problems/corner-slow-slide-uncertain: sampled scenarios lose the closed form's mode, never the robust QP's."""
+    pr = load_problem(ROOT / "problems" / "corner-slow-slide-uncertain.toml")
+    state = contact_state(pr)
+    cf, qp = closed_form_command(pr), synthesize(pr)
+    scen = sample_scenarios(pr.uncertainty, 1, 200, np.random.default_rng(7))
+    lost_cf = sum(not _keeps_modes(perturb_state(state, sc), cf.v_c, cf.desired_modes) for sc in scen)
+    lost_qp = sum(not _keeps_modes(perturb_state(state, sc), qp.v_c, qp.desired_modes) for sc in scen)
+    assert lost_qp == 0 < lost_cf
+
+
+def test_two_contact_robust_margin_command_unique_at_every_vertex_scenario():
+    """problems/peg-in-hole-two-contacts (uncertain, two contacts): the outcome is unique at every scenario."""
+    from synth.scenarios import vertex_scenarios
+
+    pr = load_problem(ROOT / "problems" / "peg-in-hole-two-contacts.toml")
+    qp = synthesize(pr)
+    assert qp.details["ambiguous_scenarios"] == 0
+    state = contact_state(pr)
+    for sc in vertex_scenarios(pr.uncertainty, 2) + sample_scenarios(pr.uncertainty, 2, 50, np.random.default_rng(3)):
+        pred = predict(perturb_state(state, sc), qp.v_c)
+        assert pred.status == "unique" and tuple(pred.solutions[0].modes) == qp.desired_modes
