@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import Command, desired_modes, desired_velocity
+from . import vec3
+from .command import Command, desired_modes, desired_velocity_t
 from .errors import IllPosedError
 from .problem import ContactSpec, Pose, Problem
 from .state import ContactState, contact_state
@@ -47,14 +48,21 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
         At the goal, for a degenerate C-edge, or when a chosen cone edge has ``n'.e <= 0``.
     """
     contacts = state.contacts
-    p1 = state.pose.generalized(state.rho)
-    v_t = desired_velocity(contacts, p1, p2, speed, paper_literal=paper_literal, tol=tol)
+    pose = state.pose
+    p1 = (pose.x, pose.y, state.rho * pose.phi)
+    p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
+    v_t = desired_velocity_t(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
     senses = []
     edges = []
-    for k, g in enumerate(contacts):
-        sense = -1 if float(v_t @ g.t_p) > 0 else +1
-        e = g.cone_edge(sense, normalized_normal=paper_literal)
-        ne = float(g.n_prime @ e)
+    for k, geo in enumerate(contacts):
+        g = geo.scalars
+        npr, vf = g.n_prime, g.v_f
+        # t_p is a positive multiple of n' x t_r
+        sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
+        base = vec3.scale(1.0 / vec3.norm(npr), npr) if paper_literal else npr
+        e = vec3.axpy(sense * g.mu, vf, base)
+        e = vec3.scale(1.0 / vec3.norm(e), e)
+        ne = vec3.dot(npr, e)
         if ne <= 0:
             name = "e_minus" if sense < 0 else "e_plus"
             raise IllPosedError(
@@ -64,21 +72,21 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
         senses.append(sense)
         edges.append(e)
     if len(contacts) == 1:
-        v_f = -push * edges[0]
+        v_f = vec3.scale(-push, edges[0])
     else:
-        w = beta[0] * edges[0] + beta[1] * edges[1]
-        nw = float(np.linalg.norm(w))
+        w = vec3.axpy(beta[0], edges[0], vec3.scale(beta[1], edges[1]))
+        nw = vec3.norm(w)
         if nw <= 1e-12:
             raise IllPosedError("the weighted cone edges beta_i e_i + beta_j e_j cancel: no contact force direction")
-        v_f = -push * w / nw
-    v_c = v_t + v_f
+        v_f = vec3.scale(-push / nw, w)
+    v_c = np.array((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]))
     method = "closed-form (paper-literal)" if paper_literal else "closed-form"
     predicted = None
     if predict:
         from .forward import predict as forward_predict
 
         predicted = forward_predict(state, v_c)
-    return Command(method, v_c, v_t, v_f, desired_modes(contacts, v_t), predicted,
+    return Command(method, v_c, np.array(v_t), np.array(v_f), desired_modes(contacts, v_t), predicted,
                    details={"edges": ["e_minus" if s < 0 else "e_plus" for s in senses], "beta": list(beta),
                             "push": push, "speed": speed})
 

@@ -14,9 +14,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .cedge import c_edge_tangent
+from . import vec3
 from .contact import ContactGeometry
 from .errors import IllPosedError
+from .vec3 import Vec3
 
 Array = NDArray[np.float64]
 
@@ -87,9 +88,42 @@ class Command:
         }
 
 
-def _rot(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
+def desired_velocity_t(contacts: tuple[ContactGeometry, ...], p1: Vec3, p2: Vec3, speed: float, *,
+                       paper_literal: bool = False, tol: float = 1e-12) -> Vec3:
+    """:func:`desired_velocity` on plain-float 3-tuples (the hot path)."""
+    d = (p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2])
+    dist = vec3.norm(d)
+    if dist <= tol:
+        raise IllPosedError(f"the start is already at the goal (|p2 - p1| = {dist:.3g}): there is no motion "
+                            "to command")
+    if len(contacts) == 1:
+        g = contacts[0].scalars
+        alpha_r = d[2] / g.rho
+        ca, sa = math.cos(alpha_r), math.sin(alpha_r)
+        cx, cy = (p1[0], p1[1]) if paper_literal else (g.cx, g.cy)
+        ax = cx + ca * g.rx - sa * g.ry
+        ay = cy + sa * g.rx + ca * g.ry
+        alpha_s = (p2[0] - ax) * g.ny - (p2[1] - ay) * g.nx
+        w = (-alpha_r * g.ry + alpha_s * g.ny, alpha_r * g.rx - alpha_s * g.nx, alpha_r * g.rho)
+        nw = vec3.norm(w)
+        if nw <= tol:
+            raise IllPosedError("the goal is reached neither by rotating about the contact point nor by "
+                                "sliding (alpha_r t_r + alpha_s t_s = 0): it lies off the C-face's tangent plane")
+        return vec3.scale(speed / nw, w)
+    if len(contacts) == 2:
+        a, b = contacts[0].scalars.n_prime, contacts[1].scalars.n_prime
+        t = vec3.cross(a, b)
+        nt = vec3.norm(t)
+        if nt <= 1e-9 * vec3.norm(a) * vec3.norm(b):
+            raise IllPosedError(
+                f"degenerate C-edge: the C-face normals n'_i = {[round(x, 6) for x in a]} and "
+                f"n'_j = {[round(x, 6) for x in b]} are parallel, so the two contacts do not define a curve")
+        sense = vec3.dot(t, d)
+        if abs(sense) <= 1e-9 * nt * max(1.0, dist):
+            raise IllPosedError("the goal direction p2 - p1 is orthogonal to the C-edge tangent: no sense of "
+                                "motion along the C-edge moves toward the goal")
+        return vec3.scale((speed if sense > 0 else -speed) / nt, t)
+    raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(contacts)}")
 
 
 def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array, speed: float, *,
@@ -120,36 +154,20 @@ def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array
     IllPosedError
         At the goal, with no or more than two contacts, or when the goal gives no direction.
     """
-    d = p2 - p1
-    if float(np.linalg.norm(d)) <= tol:
-        raise IllPosedError("the start is already at the goal (|p2 - p1| = "
-                            f"{float(np.linalg.norm(d)):.3g}): there is no motion to command")
-    if len(contacts) == 1:
-        g = contacts[0]
-        alpha_r = float(d[2]) / g.rho
-        R = _rot(alpha_r)
-        center = p1[:2] if paper_literal else g.c
-        p_aux = center + R @ g.r
-        u_p = np.array([p2[0] - p_aux[0], p2[1] - p_aux[1], 0.0])
-        alpha_s = float(u_p @ g.t_s)
-        w = alpha_r * g.t_r + alpha_s * g.t_s
-        nw = float(np.linalg.norm(w))
-        if nw <= tol:
-            raise IllPosedError("the goal is reached neither by rotating about the contact point nor by "
-                                "sliding (alpha_r t_r + alpha_s t_s = 0): it lies off the C-face's tangent plane")
-        return speed * w / nw
-    if len(contacts) == 2:
-        return speed * c_edge_tangent(contacts[0], contacts[1], d)
-    raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(contacts)}")
+    v = desired_velocity_t(contacts, (float(p1[0]), float(p1[1]), float(p1[2])),
+                           (float(p2[0]), float(p2[1]), float(p2[2])), speed, paper_literal=paper_literal, tol=tol)
+    return np.array(v)
 
 
-def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array) -> tuple[str, ...]:
+def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array | Vec3) -> tuple[str, ...]:
     """Each contact's mode under the desired motion: the sign of its sliding speed ``v_f . v_t``."""
+    vt = (float(v_t[0]), float(v_t[1]), float(v_t[2]))
+    scale = vec3.norm(vt)
     out = []
-    scale = float(np.linalg.norm(v_t))
     for g in contacts:
-        s = float(g.v_f @ v_t)
-        if abs(s) <= STICK_REL_TOL * scale * float(np.linalg.norm(g.v_f)):
+        vf = g.scalars.v_f
+        s = vec3.dot(vf, vt)
+        if abs(s) <= STICK_REL_TOL * scale * vec3.norm(vf):
             out.append("stick")
         else:
             out.append("slide+" if s > 0 else "slide-")

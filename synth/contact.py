@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from functools import cached_property
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +27,37 @@ Array = NDArray[np.float64]
 
 def _unit(v: Array) -> Array:
     return v / float(np.linalg.norm(v))
+
+
+class ContactScalars(NamedTuple):
+    """The contact's data as plain floats (for the hot paths): normal, lever arm, contact point,
+    ``rho``, ``mu``, ``n_q`` and ``v_q``."""
+
+    nx: float
+    ny: float
+    rx: float
+    ry: float
+    cx: float
+    cy: float
+    rho: float
+    mu: float
+    nq: float
+    vq: float
+
+    @property
+    def n_prime(self) -> tuple[float, float, float]:
+        """``(n_x, n_y, n_q / rho)``."""
+        return (self.nx, self.ny, self.nq / self.rho)
+
+    @property
+    def v_f(self) -> tuple[float, float, float]:
+        """``(n_y, -n_x, v_q / rho)``."""
+        return (self.ny, -self.nx, self.vq / self.rho)
+
+    @property
+    def t_r(self) -> tuple[float, float, float]:
+        """``(-r_y, r_x, rho)``."""
+        return (-self.ry, self.rx, self.rho)
 
 
 @dataclass(frozen=True)
@@ -66,6 +98,14 @@ class ContactGeometry:
     edge_length: float
     rho: float
     mu: float
+
+    @cached_property
+    def scalars(self) -> ContactScalars:
+        """The contact as plain floats (computed once per instance)."""
+        nx, ny = float(self.n[0]), float(self.n[1])
+        rx, ry = float(self.r[0]), float(self.r[1])
+        return ContactScalars(nx, ny, rx, ry, float(self.c[0]), float(self.c[1]), float(self.rho), float(self.mu),
+                              nx * ry - ny * rx, nx * rx + ny * ry)
 
     @property
     def n_q(self) -> float:

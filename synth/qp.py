@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import vec3
 from .command import SolverInfo, sliding_sense
 from .errors import SolverError
 from .state import ContactState
@@ -89,17 +90,8 @@ def reaction_columns(state: ContactState, modes: tuple[str, ...]) -> tuple[Array
     Sliding contact ``k`` with sense ``sigma``: one column ``n'_k - sigma mu_k v_f_k``.
     Sticking contact: columns ``n'_k`` and ``v_f_k``.
     """
-    cols: list[Array] = []
-    meta: list[tuple[int, str]] = []
-    for k, (g, m) in enumerate(zip(state.contacts, modes, strict=True)):
-        sig = sliding_sense(m)
-        if sig == 0:
-            cols += [g.n_prime, g.v_f]
-            meta += [(k, "n"), (k, "t")]
-        else:
-            cols.append(g.n_prime - sig * g.mu * g.v_f)
-            meta.append((k, "n"))
-    return np.array(cols).T.reshape(3, -1), meta
+    cols, meta = _reaction_cols(state, modes)
+    return np.array(cols).T, meta
 
 
 def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
@@ -111,19 +103,23 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     contacts is ``lam*_k = s beta_k / (|d_k| |sum_j beta_j d_hat_j|)``; tangential forces of
     sticking contacts get target 0.
     """
-    W = np.linalg.inv(state.damping)
     ds = []
-    for g, m in zip(state.contacts, modes, strict=True):
-        sig = sliding_sense(m)
-        ds.append(g.n_prime - sig * g.mu * g.v_f)
-    dn = [float(np.linalg.norm(d)) for d in ds]
-    w = sum(beta[k] * ds[k] / dn[k] for k in range(len(ds)))
-    nw = float(np.linalg.norm(w))
-    s = push / float(np.linalg.norm(W @ (w / nw)))
+    for geo, m in zip(state.contacts, modes, strict=True):
+        g = geo.scalars
+        s = -sliding_sense(m) * g.mu
+        npr, vf = g.n_prime, g.v_f
+        ds.append((npr[0] + s * vf[0], npr[1] + s * vf[1], npr[2] + s * vf[2]))
+    dn = [vec3.norm(d) for d in ds]
+    w = (0.0, 0.0, 0.0)
+    for k, d in enumerate(ds):
+        w = vec3.axpy(beta[k] / dn[k], d, w)
+    nw = vec3.norm(w)
+    Wm = state.W
+    Ww = Wm @ np.array(w)
+    s = push * nw / float(np.sqrt(Ww @ Ww))
     out = []
     for k, m in enumerate(modes):
-        lam = s * beta[k] / (dn[k] * nw)
-        out.append(lam)
+        out.append(s * beta[k] / (dn[k] * nw))
         if sliding_sense(m) == 0:
             out.append(0.0)
     return np.array(out)
@@ -156,63 +152,148 @@ def build_command_qp(states: list[ContactState], modes: tuple[str, ...], v_t: Ar
         Scenario weights in the objective (default: 1 for every scenario).
     """
     K = len(modes)
-    f_min = np.zeros(K) if f_min is None else f_min
-    s_min = np.zeros(K) if s_min is None else s_min
+    f_min = np.zeros(K) if f_min is None else np.asarray(f_min, dtype=float)
+    s_min = np.zeros(K) if s_min is None else np.asarray(s_min, dtype=float)
     S = len(states)
     weights = np.ones(S) if weights is None else weights
-    W = np.linalg.inv(states[0].damping)
-    blocks = []
-    columns: list[Column] = []
-    n = 3
-    for s, st in enumerate(states):
-        Gs, meta = reaction_columns(st, modes)
-        blocks.append((n, Gs, meta))
-        for j, (k, kind) in enumerate(meta):
-            columns.append(Column(s, k, kind, n + j))
-        n += Gs.shape[1]
+    sig = [sliding_sense(m) for m in modes]
+    kinds: list[tuple[int, str]] = []
+    for k, sg in enumerate(sig):
+        kinds.append((k, "n"))
+        if sg == 0:
+            kinds.append((k, "t"))
+    m = len(kinds)
+    n = 3 + S * m
+    W = states[0].W
+    tscale = np.where(np.abs(targets) > 0, np.abs(targets), max(float(np.max(np.abs(targets))), 1e-300))
+    cdiag = force_weight * push * push / (tscale * tscale)
+    n_idx = [j for j, (_, kind) in enumerate(kinds) if kind == "n"]
+    t_idx = [j for j, (_, kind) in enumerate(kinds) if kind == "t"]
+    slide = [k for k in range(K) if sig[k] != 0]
+    stick = [k for k in range(K) if sig[k] == 0]
     P = np.zeros((n, n))
     q = np.zeros(n)
-    A_rows: list[Array] = []
-    G_rows: list[Array] = []
-    h_vals: list[float] = []
-    Vmaps = []
-    tscale = np.where(np.abs(targets) > 0, np.abs(targets), max(float(np.max(np.abs(targets))), 1e-300))
-    for s, (st, (start, Gs, meta)) in enumerate(zip(states, blocks, strict=True)):
-        m = Gs.shape[1]
+    A_blocks, G_blocks, h_blocks, Vmaps = [], [], [], []
+    columns: list[Column] = []
+    for s, st in enumerate(states):
+        start = 3 + s * m
+        Gs, _ = reaction_columns(st, modes)
         V = np.zeros((3, n))
         V[:, :3] = np.eye(3)
         V[:, start:start + m] = W @ Gs
         Vmaps.append(V)
-        P += 2.0 * weights[s] * V.T @ V
-        q += -2.0 * weights[s] * V.T @ v_t
-        c = force_weight * push * push / (tscale * tscale)
-        idx = np.arange(start, start + m)
-        P[idx, idx] += 2.0 * weights[s] * c
-        q[idx] += -2.0 * weights[s] * c * targets
-        for j, (k, kind) in enumerate(meta):
-            g = st.contacts[k]
-            col = start + j
-            if kind == "n":
-                A_rows.append(g.n_prime @ V)
-                row = np.zeros(n)
-                row[col] = -1.0
+        wgt = weights[s]
+        P += (2.0 * wgt) * (V.T @ V)
+        q -= (2.0 * wgt) * (V.T @ v_t)
+        sl = slice(start, start + m)
+        P[sl, sl] += np.diag((2.0 * wgt) * cdiag)
+        q[sl] -= (2.0 * wgt) * cdiag * targets
+        Nk = np.array([g.scalars.n_prime for g in st.contacts])
+        Fk = np.array([g.scalars.v_f for g in st.contacts])
+        rows = [Nk @ V]
+        if stick:
+            rows.append(Fk[stick] @ V)
+        A_blocks.append(np.vstack(rows))
+        Gn = np.zeros((K, n))
+        Gn[np.arange(K), [start + j for j in n_idx]] = -1.0
+        G_blocks.append(Gn)
+        h_blocks.append(-f_min)
+        if slide:
+            G_blocks.append(-(np.array([sig[k] for k in slide])[:, None] * (Fk[slide] @ V)))
+            h_blocks.append(-s_min[slide])
+        if stick:
+            mus = np.array([st.contacts[k].scalars.mu for k in stick])
+            for sgn in (1.0, -1.0):
+                Gt = np.zeros((len(stick), n))
+                rows_i = np.arange(len(stick))
+                Gt[rows_i, [start + t_idx[i] for i in range(len(stick))]] = sgn
+                Gt[rows_i, [start + t_idx[i] - 1 for i in range(len(stick))]] = -mus
+                G_blocks.append(Gt)
+                h_blocks.append(np.zeros(len(stick)))
+        columns += [Column(s, k, kind, start + j) for j, (k, kind) in enumerate(kinds)]
+    A = np.vstack(A_blocks)
+    return CommandQP(0.5 * (P + P.T), q, np.vstack(G_blocks), np.concatenate(h_blocks), A, np.zeros(A.shape[0]),
+                     columns, Vmaps, targets)
+
+
+def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, targets: Array, *, push: float,
+                     force_weight: float = 0.1) -> CommandQP:
+    """The single-scenario QP of :func:`build_command_qp` (no margins), built with plain floats.
+
+    Same matrices as ``build_command_qp([state], ...)`` (tested), at control rate: the nominal
+    command path calls this once per step.
+    """
+    Wm = state.W.tolist()
+    cols, meta = _reaction_cols(state, modes)
+    m = len(cols)
+    n = 3 + m
+    # V = [I | W G]: v_o = V x
+    WG = [tuple(Wm[i][0] * c[0] + Wm[i][1] * c[1] + Wm[i][2] * c[2] for i in range(3)) for c in cols]
+    Vcols: list[tuple[float, ...]] = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)] + WG
+    vt = (float(v_t[0]), float(v_t[1]), float(v_t[2]))
+    tg = [float(t) for t in targets]
+    tmax = max(abs(t) for t in tg)
+    P = [[0.0] * n for _ in range(n)]
+    q = [0.0] * n
+    for i in range(n):
+        a = Vcols[i]
+        q[i] = -2.0 * (a[0] * vt[0] + a[1] * vt[1] + a[2] * vt[2])
+        for j in range(i, n):
+            b = Vcols[j]
+            P[i][j] = P[j][i] = 2.0 * (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+    for j in range(m):
+        ts = abs(tg[j]) if tg[j] != 0 else tmax
+        c = force_weight * push * push / (ts * ts)
+        P[3 + j][3 + j] += 2.0 * c
+        q[3 + j] -= 2.0 * c * tg[j]
+    A_rows: list[list[float]] = []
+    G_rows: list[list[float]] = []
+    h: list[float] = []
+    for j, (k, kind) in enumerate(meta):
+        g = state.contacts[k].scalars
+        if kind == "n":
+            a = g.n_prime
+            A_rows.append([a[0] * v[0] + a[1] * v[1] + a[2] * v[2] for v in Vcols])
+            row = [0.0] * n
+            row[3 + j] = -1.0
+            G_rows.append(row)
+            h.append(0.0)
+            sig = sliding_sense(modes[k])
+            if sig != 0:
+                f = g.v_f
+                G_rows.append([-sig * (f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) for v in Vcols])
+                h.append(0.0)
+        else:
+            f = g.v_f
+            A_rows.append([f[0] * v[0] + f[1] * v[1] + f[2] * v[2] for v in Vcols])
+            for sgn in (1.0, -1.0):
+                row = [0.0] * n
+                row[3 + j] = sgn
+                row[3 + j - 1] = -g.mu
                 G_rows.append(row)
-                h_vals.append(-float(f_min[k]))
-                sig = sliding_sense(modes[k])
-                if sig != 0:
-                    G_rows.append(-sig * (g.v_f @ V))
-                    h_vals.append(-float(s_min[k]))
-            else:
-                A_rows.append(g.v_f @ V)
-                for sgn in (1.0, -1.0):
-                    row = np.zeros(n)
-                    row[col] = sgn
-                    row[col - 1] = -g.mu
-                    G_rows.append(row)
-                    h_vals.append(0.0)
-    P = 0.5 * (P + P.T)
-    return CommandQP(P, q, np.array(G_rows).reshape(-1, n), np.array(h_vals), np.array(A_rows).reshape(-1, n),
-                     np.zeros(len(A_rows)), columns, Vmaps, targets)
+                h.append(0.0)
+    columns = [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)]
+    V = np.array(Vcols).T
+    return CommandQP(np.array(P), np.array(q), np.array(G_rows), np.array(h), np.array(A_rows),
+                     np.zeros(len(A_rows)), columns, [V], targets)
+
+
+def _reaction_cols(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
+                                                                        list[tuple[int, str]]]:
+    cols: list[tuple[float, float, float]] = []
+    meta: list[tuple[int, str]] = []
+    for k, (geo, mo) in enumerate(zip(state.contacts, modes, strict=True)):
+        g = geo.scalars
+        sig = sliding_sense(mo)
+        npr, vf = g.n_prime, g.v_f
+        if sig == 0:
+            cols += [npr, vf]
+            meta += [(k, "n"), (k, "t")]
+        else:
+            s = -sig * g.mu
+            cols.append((npr[0] + s * vf[0], npr[1] + s * vf[1], npr[2] + s * vf[2]))
+            meta.append((k, "n"))
+    return cols, meta
 
 
 def solver_options(name: str) -> dict[str, Any]:
@@ -247,23 +328,46 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-7) -> 
                              A if qp.A.size else None, qp.b if qp.A.size else None)
     t0 = time.perf_counter()
     try:
-        with warnings.catch_warnings():
-            # backends' own deprecation notices are not the user's concern
-            warnings.simplefilter("ignore", DeprecationWarning)
-            warnings.simplefilter("ignore", PendingDeprecationWarning)
-            sol = qpsolvers.solve_problem(prob, solver=name, **solver_options(name))
+        if name == "daqp":
+            sol = qpsolvers.solve_problem(prob, solver=name)
+        else:
+            with warnings.catch_warnings():
+                # backends' own deprecation notices are not the user's concern
+                warnings.simplefilter("ignore", DeprecationWarning)
+                warnings.simplefilter("ignore", PendingDeprecationWarning)
+                sol = qpsolvers.solve_problem(prob, solver=name, **solver_options(name))
     except Exception as exc:  # backend errors become synth's own
         raise SolverError(name, f"raised {type(exc).__name__}: {exc}", qp) from exc
     dt = time.perf_counter() - t0
     if not sol.found or sol.x is None:
         info = SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt)
         return None, info
-    scale = max(1.0, float(np.max(np.abs(qp.q))), float(np.max(np.abs(sol.x))))
-    pr = float(sol.primal_residual())
-    dr = float(sol.dual_residual()) if sol.y is not None or sol.z is not None else 0.0
-    gap = float(sol.duality_gap()) if sol.y is not None or sol.z is not None else 0.0
+    x = np.asarray(sol.x, dtype=float)
+    pr, dr, gap = kkt_residuals(qp, x, sol.z, sol.y)
+    scale = max(1.0, float(np.max(np.abs(qp.q))), float(np.max(np.abs(x))))
     info = SolverInfo(name, "optimal", pr, dr, gap, dt)
     if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
                           f"duality gap {gap:.3g} (tolerance {tol:g} x {scale:.3g})", qp, sol)
-    return np.asarray(sol.x, dtype=float), info
+    return x, info
+
+
+def kkt_residuals(qp: CommandQP, x: Array, z: Array | None, y: Array | None) -> tuple[float, float, float]:
+    """Primal residual ``max(Gx - h, |Ax - b|)``, dual residual ``|Px + q + G'z + A'y|_inf`` and duality
+    gap ``x'Px + q'x + h'z + b'y`` (0 for an exact KKT point)."""
+    Px = qp.P @ x
+    pr = 0.0
+    grad = Px + qp.q
+    gap = float(x @ Px + qp.q @ x)
+    if qp.G.size:
+        pr = max(pr, float(np.max(qp.G @ x - qp.h)))
+        if z is not None:
+            grad = grad + qp.G.T @ z
+            gap += float(qp.h @ z)
+    if qp.A.size:
+        pr = max(pr, float(np.max(np.abs(qp.A @ x - qp.b))))
+        if y is not None:
+            grad = grad + qp.A.T @ y
+            gap += float(qp.b @ y)
+    dr = float(np.max(np.abs(grad))) if (z is not None or y is not None) else 0.0
+    return max(pr, 0.0), dr, gap if (z is not None or y is not None) else 0.0

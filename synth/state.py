@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,11 @@ class ContactState:
     damping: Array
     pose: Pose
     rho: float
+
+    @cached_property
+    def W(self) -> Array:
+        """``B^-1``, shape ``(3, 3)`` (computed once per state)."""
+        return np.asarray(np.linalg.inv(self.damping), dtype=float)
 
     @property
     def N(self) -> Array:

@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import Command, SolverInfo, desired_modes, desired_velocity, sliding_sense
+from .command import Command, SolverInfo, desired_modes, desired_velocity_t, sliding_sense
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import CommandQP, build_command_qp, force_targets, reaction_columns, solve_qp
+from .qp import CommandQP, build_command_qp, build_nominal_qp, force_targets, reaction_columns, solve_qp
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
@@ -134,25 +134,34 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
            uncertainty: Uncertainty | None, force_weight: float, force_margin: float, slide_margin: float,
            tol: float) -> _Setup:
     K = len(state.contacts)
-    p1 = state.pose.generalized(state.rho)
-    v_t = desired_velocity(state.contacts, p1, p2, speed, tol=tol)
-    modes = desired_modes(state.contacts, v_t)
-    for k, (g, m) in enumerate(zip(state.contacts, modes, strict=True)):
+    pose = state.pose
+    v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi),
+                              (float(p2[0]), float(p2[1]), float(p2[2])), speed, tol=tol)
+    v_t = np.array(v_tt)
+    modes = desired_modes(state.contacts, v_tt)
+    W = state.W
+    for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
         sig = sliding_sense(m)
         if sig != 0:
-            d = g.n_prime - sig * g.mu * g.v_f
-            if float(g.n_prime @ np.linalg.solve(state.damping, d)) <= 0:
+            g = geo.scalars
+            npr = np.array(g.n_prime)
+            d = npr - sig * g.mu * np.array(g.v_f)
+            if float(npr @ W @ d) <= 0:
                 raise IllPosedError(f"contact {k}: sliding {m} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
                                     "pushing along the cone edge does not press the contact")
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
     targets = force_targets(state, modes, push, bet)
     scen = vertex_scenarios(uncertainty, K)
-    states = [perturb_state(state, sc) for sc in scen]
+    states = [state] + [perturb_state(state, sc) for sc in scen[1:]]
     robust = len(scen) > 1
     nt = np.array([t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"])
     f_min = force_margin * nt if robust else np.zeros(K)
     s_min = np.array([slide_margin * abs(float(g.v_f @ v_t)) for g in state.contacts]) if robust else np.zeros(K)
-    qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min, s_min=s_min)
+    if robust:
+        qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,
+                              s_min=s_min)
+    else:
+        qp = build_nominal_qp(state, modes, v_t, targets, push=push, force_weight=force_weight)
     return _Setup(state, v_t, modes, targets, scen, states, f_min, s_min, qp)
 
 
