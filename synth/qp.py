@@ -114,9 +114,9 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     for k, d in enumerate(ds):
         w = vec3.axpy(beta[k] / dn[k], d, w)
     nw = vec3.norm(w)
-    Wm = state.W
-    Ww = Wm @ np.array(w)
-    s = push * nw / float(np.sqrt(Ww @ Ww))
+    Wm = state.W.tolist()
+    Ww = (vec3.dot(Wm[0], w), vec3.dot(Wm[1], w), vec3.dot(Wm[2], w))
+    s = push * nw / vec3.norm(Ww)
     out = []
     for k, m in enumerate(modes):
         out.append(s * beta[k] / (dn[k] * nw))
@@ -344,7 +344,7 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-7) -> 
         return None, info
     x = np.asarray(sol.x, dtype=float)
     pr, dr, gap = kkt_residuals(qp, x, sol.z, sol.y)
-    scale = max(1.0, float(np.max(np.abs(qp.q))), float(np.max(np.abs(x))))
+    scale = max(1.0, float(abs(qp.q).max()), float(abs(x).max()))
     info = SolverInfo(name, "optimal", pr, dr, gap, dt)
     if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
@@ -360,14 +360,14 @@ def kkt_residuals(qp: CommandQP, x: Array, z: Array | None, y: Array | None) -> 
     grad = Px + qp.q
     gap = float(x @ Px + qp.q @ x)
     if qp.G.size:
-        pr = max(pr, float(np.max(qp.G @ x - qp.h)))
+        pr = max(pr, float((qp.G @ x - qp.h).max()))
         if z is not None:
             grad = grad + qp.G.T @ z
             gap += float(qp.h @ z)
     if qp.A.size:
-        pr = max(pr, float(np.max(np.abs(qp.A @ x - qp.b))))
+        pr = max(pr, float(abs(qp.A @ x - qp.b).max()))
         if y is not None:
             grad = grad + qp.A.T @ y
             gap += float(qp.b @ y)
-    dr = float(np.max(np.abs(grad))) if (z is not None or y is not None) else 0.0
+    dr = float(abs(grad).max()) if (z is not None or y is not None) else 0.0
     return max(pr, 0.0), dr, gap if (z is not None or y is not None) else 0.0

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import vec3
 from .command import Command, SolverInfo, desired_modes, desired_velocity_t, sliding_sense
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
@@ -139,14 +140,15 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
                               (float(p2[0]), float(p2[1]), float(p2[2])), speed, tol=tol)
     v_t = np.array(v_tt)
     modes = desired_modes(state.contacts, v_tt)
-    W = state.W
+    W = state.W.tolist()
     for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
         sig = sliding_sense(m)
         if sig != 0:
             g = geo.scalars
-            npr = np.array(g.n_prime)
-            d = npr - sig * g.mu * np.array(g.v_f)
-            if float(npr @ W @ d) <= 0:
+            npr = g.n_prime
+            d = vec3.axpy(-sig * g.mu, g.v_f, npr)
+            Wd = (vec3.dot(W[0], d), vec3.dot(W[1], d), vec3.dot(W[2], d))
+            if vec3.dot(npr, Wd) <= 0:
                 raise IllPosedError(f"contact {k}: sliding {m} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
                                     "pushing along the cone edge does not press the contact")
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
@@ -154,9 +156,12 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
     scen = vertex_scenarios(uncertainty, K)
     states = [state] + [perturb_state(state, sc) for sc in scen[1:]]
     robust = len(scen) > 1
-    nt = np.array([t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"])
-    f_min = force_margin * nt if robust else np.zeros(K)
-    s_min = np.array([slide_margin * abs(float(g.v_f @ v_t)) for g in state.contacts]) if robust else np.zeros(K)
+    if robust:
+        nt = np.array([t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"])
+        f_min = force_margin * nt
+        s_min = np.array([slide_margin * abs(vec3.dot(g.scalars.v_f, v_tt)) for g in state.contacts])
+    else:
+        f_min = s_min = np.zeros(K)
     if robust:
         qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,
                               s_min=s_min)
