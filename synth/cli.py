@@ -249,6 +249,96 @@ def _velocity_arg(text: str) -> Any:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _triple_arg(text: str) -> Any:
+    """Parse ``DX,DY,DPHI`` (an argparse type): three finite non-negative numbers."""
+    import math
+
+    try:
+        parts = [float(x) for x in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 3 or not all(math.isfinite(x) and x >= 0 for x in parts):
+        raise argparse.ArgumentTypeError(f"must be three finite numbers >= 0 DX,DY,DPHI separated by commas, "
+                                         f"got {text!r}")
+    return tuple(parts)
+
+
+def _scales_arg(text: str) -> Any:
+    """Parse ``--scales 0.5,1,2`` (an argparse type): positive finite numbers."""
+    import math
+
+    try:
+        parts = [float(x) for x in text.split(",")]
+    except ValueError:
+        parts = []
+    if not parts or not all(math.isfinite(x) and x > 0 for x in parts):
+        raise argparse.ArgumentTypeError(f"must be positive numbers separated by commas, got {text!r}")
+    return tuple(parts)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Monte Carlo sweep of a problem or task file over its uncertainty set."""
+    import time
+
+    from .sweep import load_source, summary_text, sweep
+
+    source = load_source(args.file)
+    if args.samples < 1:
+        from .errors import SynthError
+
+        raise SynthError(f"--samples must be >= 1, got {args.samples}")
+    t0 = time.perf_counter()
+    res = sweep(source, args.samples, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                scales=args.scales, start_error=args.start_error, methods=tuple(args.methods.split(",")),
+                dt=args.dt, progress=True)
+    res.meta["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    summary = res.summary()
+    if args.out:
+        summary["files"] = res.write(args.out)
+    if args.json:
+        print(json.dumps(summary, indent=2, default=float))
+    else:
+        print(summary_text(summary))
+        print(f"  wall time {res.meta['wall_time_s']:.1f} s")
+        if args.out:
+            print("  wrote " + ", ".join(summary["files"].values()))
+    return 0
+
+
+def cmd_task(args: argparse.Namespace) -> int:
+    """Execute a task file's steps end to end."""
+    from pathlib import Path
+
+    from .task import load_task, run_task
+
+    task = load_task(args.file)
+    res = run_task(task, args.method, robust=not args.nominal, dt=args.dt, solver=args.solver)
+    summary = res.summary()
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        traj = res.trajectory()
+        stem = f"{task.name or Path(args.file).stem}-{args.method}"
+        traj.write_csv(out / f"{stem}.csv")
+        from .plot import draw_simulation
+
+        draw_simulation(task.step_problem(len(task.steps) - 1), traj, out / f"{stem}.png")
+        summary["trajectory"] = str(out / f"{stem}.csv")
+        summary["picture"] = str(out / f"{stem}.png")
+    if args.json:
+        print(json.dumps(summary, indent=2, default=float))
+    else:
+        print(f"{task.name} ({args.method}): {'success' if res.success else 'FAILED at ' + res.reason}, "
+              f"{res.control_steps} control steps, max penetration {res.max_penetration:.3g}")
+        for st in res.steps:
+            n = 0 if st.simulation is None else len(st.simulation.steps)
+            print(f"  [{st.index}] {st.name:<12} {'ok ' if st.success else 'FAIL'} {st.reason:<14} {n:>4} steps  "
+                  f"contacts at start: {', '.join(st.detected) or 'none'}")
+            if not st.success:
+                print(f"      {st.message}")
+    return 0 if res.success else 3
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``synth``."""
     p = argparse.ArgumentParser(prog="synth", description="Velocity commands for compliant planar "
@@ -324,6 +414,38 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--solver", default=None, help="qpsolvers backend of the QP (default daqp)")
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     s.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser("sweep", help="Monte Carlo success rates under the uncertainty set",
+                       description="Draw perturbed worlds (friction, contact normals and positions, start pose) from "
+                       "the file's [uncertainty] at several scales, run the closed-loop simulation with the closed "
+                       "form and the robust QP in each, and report success rates with Wilson 95%% intervals, margin "
+                       "distributions, a CSV and plots (docs/sweep.md). FILE is a problem or a task file.")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--samples", type=int, default=100, help="number of sampled worlds (default 100)")
+    s.add_argument("--seed", type=int, default=0, help="root seed; the same seed gives the same CSV (default 0)")
+    s.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed scheduler")
+    s.add_argument("--scales", type=_scales_arg, default=(0.25, 0.5, 1.0, 1.5, 2.0), metavar="S1,S2,...",
+                   help="scales of the uncertainty set, cycled over the samples (default 0.25,0.5,1,1.5,2)")
+    s.add_argument("--start-error", type=_triple_arg, default=None, metavar="DX,DY,DPHI",
+                   help="start-pose error bounds at scale 1 (default: position,position,normal_angle)")
+    s.add_argument("--methods", default="closed-form,qp", help="comma-separated: closed-form, qp")
+    s.add_argument("--dt", type=float, default=None, help="control period [s] (default: the simulator's)")
+    s.add_argument("--out", default=None, metavar="DIR", help="write samples.csv, summary.json and plots here")
+    s.add_argument("--json", action="store_true", help="print the JSON summary")
+    s.set_defaults(func=cmd_sweep)
+
+    s = sub.add_parser("task", help="execute a task file (a sequence of contact situations)",
+                       description="Run the steps of a task file end to end in the simulator (docs/task-format.md). "
+                       "Exit code 0 when every step succeeds, 3 otherwise.")
+    s.add_argument("file", metavar="FILE")
+    s.add_argument("--method", choices=["closed-form", "qp"], default="qp")
+    s.add_argument("--nominal", action="store_true", help="QP: ignore [uncertainty] (nominal commands)")
+    s.add_argument("--dt", type=float, default=None)
+    s.add_argument("--solver", default=None)
+    s.add_argument("--out", default=None, metavar="DIR", help="write the trajectory CSV and a picture here")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_task)
     return p
 
 

@@ -152,13 +152,19 @@ def draw_command_arrows(ax: Any, problem: Problem, commands: list[tuple[str, Any
     ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
 
 
-def figure_png(fig: Any, *, dpi: int | None = None) -> bytes:
-    """The figure as PNG bytes (no timestamp or software metadata); closes the figure."""
+def figure_png(fig: Any, *, dpi: int | None = None, tight: bool = False) -> bytes:
+    """A one-axes figure as PNG bytes (no software metadata); closes the figure.
+
+    Fixed margins by default (``tight=True``: ``tight_layout``, about twice as slow).
+    """
     import io
 
     plt = _mpl()
     buf = io.BytesIO()
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
+    else:
+        fig.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.92)
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
     plt.close(fig)
     return buf.getvalue()

@@ -7,7 +7,8 @@ For every problem file the report computes, at the start configuration,
 - the forward-model outcome of each (status, modes, ``v_o``, ``lam_n``, ``lam_t``) and how far the
   predicted motion is from the desired motion ``v_t``;
 - the robustness margins (:func:`synth.margins.margins_from_state`) of the closed form and the QP;
-- the closed-loop simulation (:func:`synth.simulate.simulate`) with each method,
+- the closed-loop simulation (:func:`synth.simulate.simulate`) with each method (the QP over the
+  problem's uncertainty set at every step when it has one, like the QP command of the tables),
 
 and writes a self-contained HTML page (``index.html``: pictures as base64 PNG data URIs, CSS
 inline, no external reference), a Markdown twin (``report.md``, pictures in ``img/``) and the
@@ -114,7 +115,10 @@ class CommandInfo:
 
 @dataclass
 class SimInfo:
-    """A closed-loop run: why it stopped, how close it got, and how clean it was."""
+    """A closed-loop run: why it stopped, how close it got, and how clean it was.
+
+    ``robust``: the QP was synthesized over the problem's uncertainty set at every step.
+    """
 
     method: str
     error: ErrorInfo | None = None
@@ -130,6 +134,7 @@ class SimInfo:
     ambiguous_steps: int = 0
     mode_changes: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    robust: bool = False
 
 
 @dataclass
@@ -194,24 +199,42 @@ class ProblemReport:
         nt = _norm(self.desired_v_t) if self.desired_v_t else math.nan
         return d, (d / nt if nt > 0 else math.nan)
 
-    def why_different(self) -> list[str]:
-        """Reasons the QP command differs from the closed form for this problem."""
+    def why_different(self, rel_tol: float = 1e-6) -> list[str]:
+        """Reasons the QP command differs from the closed form, told apart with the nominal QP: the
+        uncertainty set moves the QP away from the nominal QP, and anisotropic damping or a sticking
+        contact move the nominal QP away from the closed form (an empty list: no difference)."""
+        cf, q = self.closed_form.v_c, self.qp.v_c
+        if not (cf and q):
+            return []
+        scale = _norm(cf) or 1.0
+        qn = self.qp_nominal_v_c
         out: list[str] = []
         if self.uncertainty is not None:
             sc = self.qp.details.get("scenarios")
-            extra = (" and, for two contacts, maximizes the smallest normal force within the push budget"
-                     if len(self.contacts) == 2 else "")
-            out.append(f"the problem has an [uncertainty] set: the QP is robust over {sc} scenarios (minimum "
-                       f"normal forces and sliding speeds at every vertex of the set){extra}; the closed form "
-                       "knows nothing of it")
+            d = math.nan if qn is None else _norm(_sub(q, qn))
+            if qn is None or d > rel_tol * scale:
+                extra = (" and, for two contacts, maximizes the smallest normal force within the push budget"
+                         if len(self.contacts) == 2 else "")
+                moved = "" if qn is None else f" (it moves the QP by {num(d, '.3g')} from the nominal QP)"
+                out.append(f"the [uncertainty] set: the QP is robust over {sc} scenarios (minimum normal forces and "
+                           f"sliding speeds at every vertex of the set){extra}; the closed form knows nothing of "
+                           f"it{moved}")
+        base = q if qn is None else qn
+        if self.uncertainty is None or qn is not None:
+            if _norm(_sub(base, cf)) <= rel_tol * scale:
+                return out
+        nominal: list[str] = []
         if self.isotropic_damping is None and self.damping:
-            out.append("the damping matrix B is not isotropic: the closed form assumes B = b I (pushing along "
-                       "-e gives a reaction along e, v_o = v_t), the QP solves the balance with the actual B")
+            nominal.append("the damping matrix B is not isotropic: the closed form assumes B = b I (pushing along "
+                           "-e gives a reaction along e, v_o = v_t), the QP solves the balance with the actual B")
         if "stick" in self.desired_modes:
-            out.append("a contact is meant to stick: the closed form pushes along a friction-cone edge (the "
-                       "sticking force lies on the cone's boundary, zero friction reserve), the QP pushes "
-                       "along n' (tangential force target 0, inside the cone)")
-        return out
+            nominal.append("a contact is meant to stick: the closed form pushes along a friction-cone edge (the "
+                           "sticking force lies on the cone's boundary, zero friction reserve), the QP pushes "
+                           "along n' (tangential force target 0, inside the cone)")
+        if not nominal and (qn is not None or self.uncertainty is None):
+            nominal.append("unexpected: the nominal QP differs from the closed form with B = b I and no sticking "
+                           "contact")
+        return out + nominal
 
 
 def _norm(v: Sequence[float]) -> float:
@@ -291,9 +314,11 @@ def _sim_info(problem: Any, method: str, solver: str | None) -> tuple[SimInfo, A
     from .simulate import simulate
 
     t0 = time.perf_counter()
-    info = SimInfo(method)
+    # The QP of the report is the robust one when the problem has an uncertainty set: so is the closed loop's.
+    unc = problem.uncertainty if method == "qp" else None
+    info = SimInfo(method, robust=unc is not None)
     try:
-        res = simulate(problem, method, solver=solver)
+        res = simulate(problem, method, solver=solver, uncertainty=unc)
     except SynthError as exc:
         info.error = ErrorInfo.of(exc)
         info.seconds = time.perf_counter() - t0
@@ -1003,6 +1028,12 @@ def _sim_blocks(p: ProblemReport) -> list[Block]:
                                                   if len(s.mode_changes) > 6 else ""))),
             row("run time", lambda s: Cell(f"{s.seconds:.2f} s", "num"))]
     blocks.append(Table(["", "closed form", "QP"], rows, cls="cmp"))
+    qs = p.sims.get("qp")
+    blocks.append(Para("Both runs recompute their command at every control step from the measured pose; the "
+                       "forward model with every detected contact is the plant (pessimistic rule: of several "
+                       "outcomes, the slowest)." + (" The QP is synthesized over the uncertainty set at every "
+                                                     "step, as in the tables above." if qs and qs.robust else ""),
+                       "note"))
     figs = [Figure(p.images[f"sim-{m}"], f"img/{image_file(p, f'sim-{m}')}", f"closed loop, {LABELS[m]}")
             for m in SIM_METHODS if f"sim-{m}" in p.images]
     if figs:
