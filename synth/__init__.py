@@ -11,20 +11,77 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 - execution: :func:`simulate`.
 """
 
-from .cedge import CEdgeSection, c_edge_section, c_edge_tangent
-from .closed_form import closed_form_command
-from .command import Command, SolverInfo
-from .contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
-from .detect import detect_contacts
-from .errors import IllPosedError, InfeasibleError, ProblemFileError, SolverError, SynthError
-from .forward import Prediction, Solution, predict
-from .margins import Margins, margins
-from .polygon import Polygon
-from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
-from .problem_file import load_problem, make_problem
-from .simulate import SimulationResult, simulate
-from .state import ContactState, contact_state
-from .synthesize import synthesize
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .cedge import CEdgeSection, c_edge_section, c_edge_tangent
+    from .closed_form import closed_form_command
+    from .command import Command, SolverInfo
+    from .contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
+    from .detect import detect_contacts
+    from .errors import IllPosedError, InfeasibleError, ProblemFileError, SolverError, SynthError
+    from .forward import Prediction, Solution, predict
+    from .margins import Margins, margins
+    from .polygon import Polygon
+    from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
+    from .problem_file import load_problem, make_problem
+    from .simulate import SimulationResult, simulate
+    from .state import ContactState, contact_state
+    from .synthesize import synthesize
+
+#: Where each public name lives; modules are imported on first use, so that ``import synth`` (and
+#: ``synth --help``) stays fast and numpy, scipy, qpsolvers are loaded only when needed.
+_LAZY = {
+    "CEdgeSection": "cedge",
+    "Command": "command",
+    "CommandSpec": "problem",
+    "ContactGeometry": "contact",
+    "ContactSpec": "problem",
+    "ContactState": "state",
+    "IllPosedError": "errors",
+    "InfeasibleError": "errors",
+    "Margins": "margins",
+    "Polygon": "polygon",
+    "Pose": "problem",
+    "Prediction": "forward",
+    "Problem": "problem",
+    "ProblemFileError": "errors",
+    "SimulationResult": "simulate",
+    "Solution": "forward",
+    "SolverError": "errors",
+    "SolverInfo": "command",
+    "SynthError": "errors",
+    "Uncertainty": "problem",
+    "basic_contact": "contact",
+    "c_edge_section": "cedge",
+    "c_edge_tangent": "cedge",
+    "closed_form_command": "closed_form",
+    "contact_geometries": "contact",
+    "contact_geometry": "contact",
+    "contact_state": "state",
+    "detect_contacts": "detect",
+    "load_problem": "problem_file",
+    "make_problem": "problem_file",
+    "margins": "margins",
+    "predict": "forward",
+    "simulate": "simulate",
+    "synthesize": "synthesize",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'synth' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __version__ = "0.1.0"
 
