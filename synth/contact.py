@@ -252,21 +252,33 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
     mu : float
         Friction coefficient.
     """
-    n, D = face_line(mobile, fixed, kind, mobile_index, fixed_index, pose.phi)
-    p = np.array([pose.x, pose.y])
-    R = _rot(pose.phi)
+    x, y, phi = pose.x, pose.y, pose.phi
+    co, si = math.cos(phi), math.sin(phi)
     if kind == "B":
-        c = p + R @ mobile.vertices[mobile_index]
-        a, b = fixed.edge(fixed_index)
+        vx, vy = mobile.points[mobile_index]
+        cx, cy = x + co * vx - si * vy, y + si * vx + co * vy
+        ax, ay = fixed.points[fixed_index]
+        bx, by = fixed.points[(fixed_index + 1) % fixed.n]
+        nx, ny = fixed.normals[fixed_index]
+        D = nx * ax + ny * ay - (nx * (cx - x) + ny * (cy - y))
     else:
-        c = np.array(fixed.vertices[fixed_index], dtype=float)
-        u0, u1 = mobile.edge(mobile_index)
-        a, b = p + R @ u0, p + R @ u1
-    d = b - a
-    L = float(np.linalg.norm(d))
-    s = float((c - a) @ d) / (L * L)
-    psi = math.atan2(n[1], n[0])
-    return ContactGeometry(kind, n, psi, D, float(n @ p - D), c, p - c, s, L, rho, mu)
+        tx, ty = mobile.normals[mobile_index]
+        nx, ny = -(co * tx - si * ty), -(si * tx + co * ty)
+        cx, cy = fixed.points[fixed_index]
+        u0x, u0y = mobile.points[mobile_index]
+        u1x, u1y = mobile.points[(mobile_index + 1) % mobile.n]
+        ax, ay = x + co * u0x - si * u0y, y + si * u0x + co * u0y
+        bx, by = x + co * u1x - si * u1y, y + si * u1x + co * u1y
+        D = nx * cx + ny * cy + tx * u0x + ty * u0y
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    s = ((cx - ax) * dx + (cy - ay) * dy) / L2
+    rx, ry = x - cx, y - cy
+    g = ContactGeometry(kind, np.array((nx, ny)), math.atan2(ny, nx), D, nx * x + ny * y - D, np.array((cx, cy)),
+                        np.array((rx, ry)), s, math.sqrt(L2), rho, mu)
+    g.__dict__["scalars"] = ContactScalars(nx, ny, rx, ry, cx, cy, float(rho), float(mu), nx * ry - ny * rx,
+                                           nx * rx + ny * ry)
+    return g
 
 
 def contact_geometry(problem: Problem, spec: ContactSpec, pose: Pose | None = None) -> ContactGeometry:

@@ -28,9 +28,9 @@ def _edges(v: Array) -> tuple[Array, Array, Array, Array]:
     return v, d, L, n
 
 
-def _candidates(pts: Array, poly: Array, tol: float) -> list[tuple[int, int]]:
-    """Pairs (point, edge) with the point on the edge's segment within ``tol``."""
-    a, d, L, n = _edges(poly)
+def _candidates(pts: Array, frames: tuple[Array, Array, Array, Array], tol: float) -> list[tuple[int, int]]:
+    """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``frames`` from :func:`_edges`)."""
+    a, d, L, n = frames
     rel = pts[:, None, :] - a[None, :, :]
     gap = np.einsum("pek,ek->pe", rel, n)
     s = np.einsum("pek,ek->pe", rel, d) / (L * L)[None, :]
@@ -71,14 +71,16 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     nm = mobile.n
     b_found: list[ContactSpec] = []
     a_found: list[ContactSpec] = []
-    _, _, _, mob_n = _edges(wv)
+    mob = _edges(wv)
+    mob_n = mob[3]
     for f, poly in enumerate(fixed):
         fv = poly.vertices
-        _, _, _, fix_n = _edges(fv)
-        for v, e in _candidates(wv, fv, tol):
+        fix = poly.edge_frames
+        fix_n = fix[3]
+        for v, e in _candidates(wv, fix, tol):
             if _adjacent_ok(fix_n[e], wv[v], wv[v - 1], wv[(v + 1) % nm], +1.0, tol):
                 b_found.append(ContactSpec("B", v, f, e, mu))
-        for m, e in _candidates(fv, wv, tol):
+        for m, e in _candidates(fv, mob, tol):
             # n (from the fixed object into the mobile one) is minus the mobile edge's outward normal
             if _adjacent_ok(-mob_n[e], fv[m], fv[m - 1], fv[(m + 1) % poly.n], -1.0, tol):
                 a_found.append(ContactSpec("A", e, f, m, mu))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +41,33 @@ class Polygon:
         e = np.roll(v, -1, axis=0) - v
         e.setflags(write=False)
         object.__setattr__(self, "_edges", e)
+
+    @cached_property
+    def points(self) -> tuple[tuple[float, float], ...]:
+        """Vertices as plain-float pairs (for the hot paths)."""
+        return tuple((float(x), float(y)) for x, y in self.vertices)
+
+    @cached_property
+    def normals(self) -> tuple[tuple[float, float], ...]:
+        """Outward unit normals of the edges as plain-float pairs."""
+        out = []
+        for dx, dy in self._edges:
+            L = math.hypot(dx, dy)
+            out.append((float(dy) / L, float(-dx) / L))
+        return tuple(out)
+
+    @cached_property
+    def edge_frames(self) -> tuple[Array, Array, Array, Array]:
+        """Edge starts, directions, lengths and outward unit normals, shapes ``(n, 2)``, ``(n, 2)``,
+        ``(n,)``, ``(n, 2)``."""
+        d = self._edges
+        L = np.hypot(d[:, 0], d[:, 1])
+        return self.vertices, d, L, np.column_stack((d[:, 1], -d[:, 0])) / L[:, None]
+
+    @cached_property
+    def edge_arrays(self) -> tuple[Array, Array, Array]:
+        """Edge starts, ends and directions, each shape ``(n, 2)``."""
+        return self.vertices, np.roll(self.vertices, -1, axis=0), self._edges
 
     @property
     def n(self) -> int:
@@ -93,7 +121,7 @@ class Polygon:
         """``rho = sqrt(I_o / area)`` about the frame origin, uniform density [length]."""
         return math.sqrt(self.polar_moment / self.area)
 
-    @property
+    @cached_property
     def diameter(self) -> float:
         """Largest distance between two vertices [length]."""
         v = self.vertices
@@ -214,19 +242,25 @@ def point_depth(poly: Array, p: Array) -> float:
     return best if inside else -best
 
 
-def points_depth(poly: Array, pts: Array) -> Array:
+def points_depth(poly: Array, pts: Array, edges: tuple[Array, Array, Array] | None = None) -> Array:
     """Signed depth of every point of ``pts`` (shape (k, 2)) in the CCW polygon ``poly`` (shape (n, 2)):
-    distance to the boundary, positive inside and negative outside, shape (k,) [length]."""
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    d = b - a
+    distance to the boundary, positive inside and negative outside, shape (k,) [length].
+
+    ``edges`` may pass the polygon's precomputed ``(a, b, d)`` (edge starts, ends, directions).
+    """
+    if edges is None:
+        a = poly
+        b = np.roll(poly, -1, axis=0)
+        d = b - a
+    else:
+        a, b, d = edges
     px, py = pts[:, 0:1], pts[:, 1:2]
     crosses = (a[None, :, 1] > py) != (b[None, :, 1] > py)
     with np.errstate(divide="ignore", invalid="ignore"):
         xint = a[None, :, 0] + (py - a[None, :, 1]) * d[None, :, 0] / d[None, :, 1]
     inside = (np.count_nonzero(crosses & (xint > px), axis=1) % 2) == 1
     rel = pts[:, None, :] - a[None, :, :]
-    t = np.clip(np.einsum("pek,ek->pe", rel, d) / np.einsum("ek,ek->e", d, d)[None, :], 0.0, 1.0)
+    t = np.clip(np.einsum("pek,ek->pe", rel, d) / (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])[None, :], 0.0, 1.0)
     diff = rel - t[..., None] * d[None, :, :]
     dist = np.sqrt(np.min(np.einsum("pek,pek->pe", diff, diff), axis=1))
     return np.where(inside, dist, -dist)

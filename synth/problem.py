@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -137,7 +138,7 @@ class Problem:
     name: str = ""
     path: str = "<data>"
 
-    @property
+    @cached_property
     def size(self) -> float:
         """Characteristic length: the mobile polygon's diameter [length]."""
         return self.mobile.diameter

@@ -140,23 +140,45 @@ def penetration_depth(problem: Problem, pose: Pose) -> float:
     world = problem.mobile.transformed(pose.x, pose.y, pose.phi)
     worst = 0.0
     for f in problem.fixed:
-        worst = max(worst, float(np.max(points_depth(f.vertices, world))),
-                    float(np.max(points_depth(world, f.vertices))))
+        worst = max(worst, float(points_depth(f.vertices, world, f.edge_arrays).max()),
+                    float(points_depth(world, f.vertices).max()))
     return worst
 
 
 def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
-    """Newton projection of ``p = (x, y, q)`` onto ``g_k = 0`` for the given contacts (min-norm steps)."""
+    """Newton projection of ``p = (x, y, q)`` onto ``g_k = 0`` for the given contacts: minimum-norm
+    steps ``dp = -J^T (J J^T)^-1 g`` with ``J`` the rows ``n'_k`` (least squares when ``J J^T`` is
+    singular)."""
     rho = problem.rho
+    x, y, q = float(p[0]), float(p[1]), float(p[2])
     for _ in range(8):
-        pose = Pose.from_generalized(p, rho)
-        gs = [contact_geometry(problem, s, pose) for s in specs]
-        r = np.array([g.gap for g in gs])
-        if np.max(np.abs(r)) <= 1e-13 * problem.size:
+        pose = Pose(x, y, q / rho)
+        geos = [contact_geometry(problem, s, pose) for s in specs]
+        gaps = [g.gap for g in geos]
+        if max(abs(v) for v in gaps) <= 1e-13 * problem.size:
             break
-        J = np.array([g.n_prime for g in gs])
-        p = p - np.linalg.lstsq(J, r, rcond=None)[0]
-    return p
+        J = [g.scalars.n_prime for g in geos]
+        if len(J) == 1:
+            a = J[0]
+            s_ = gaps[0] / (a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+            x, y, q = x - s_ * a[0], y - s_ * a[1], q - s_ * a[2]
+            continue
+        if len(J) == 2:
+            a, b = J
+            m11 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+            m12 = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+            m22 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+            det = m11 * m22 - m12 * m12
+            if det > 1e-12 * m11 * m22:
+                u = (m22 * gaps[0] - m12 * gaps[1]) / det
+                w = (m11 * gaps[1] - m12 * gaps[0]) / det
+                x -= u * a[0] + w * b[0]
+                y -= u * a[1] + w * b[1]
+                q -= u * a[2] + w * b[2]
+                continue
+        d = np.linalg.lstsq(np.array(J), np.array(gaps), rcond=None)[0]
+        x, y, q = x - float(d[0]), y - float(d[1]), q - float(d[2])
+    return np.array((x, y, q))
 
 
 def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None = None, dt: float | None = None,
@@ -224,6 +246,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     max_pen = 0.0
     n_amb = 0
     reason, message = "step-limit", f"stopped after {max_steps} steps"
+    pen_here = penetration_depth(world, pose)  # at the pose of the current step
+    max_pen = pen_here
     with Progress(max_steps, f"simulate {problem.name}", enabled=progress) as bar:
         for i in range(max_steps):
             bar.update(i)
@@ -287,7 +311,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             h = min(dt, err / max(float(np.linalg.norm(v_o)), 1e-300))
             steps.append(Step(t, pose, u, v_o, tuple(_key(c) for c in active), tuple(sol.modes),
                               tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
-                              penetration_depth(world, pose)))
+                              pen_here))
             if float(np.linalg.norm(v_o)) <= 1e-9 * cmd.speed:
                 reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
                 break
@@ -312,6 +336,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 h *= lo
                 pen = penetration_depth(world, Pose.from_generalized(p_new, problem.rho))
             max_pen = max(max_pen, pen)
+            pen_here = pen
             p = p_new
             t += h
     final = Pose.from_generalized(p, problem.rho)
