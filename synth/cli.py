@@ -100,7 +100,7 @@ def _command_for(problem: Any, args: argparse.Namespace) -> Any:
     from .synthesize import synthesize
 
     return synthesize(problem, solver=args.solver, nominal=args.nominal,
-                      maximize_margin=getattr(args, "maximize_margin", False))
+                      maximize_margin=True if getattr(args, "maximize_margin", False) else None)
 
 
 def cmd_command(args: argparse.Namespace) -> int:

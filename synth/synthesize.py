@@ -2,7 +2,8 @@
 
 Nominal problems get the QP of :mod:`synth.qp` over one scenario; problems with
 ``[uncertainty]`` get it over every vertex of the uncertainty box with minimum normal-force and
-sliding-speed margins. Two contacts under uncertainty (or ``maximize_margin=True``) first choose
+sliding-speed margins. Two contacts under uncertainty (or ``maximize_margin=True``, or by default
+when the plain command's outcome is ambiguous) first choose
 the force split and the push that maximize the smallest normal force, within a push budget
 ``|B^-1 g| <= push``, and exclude commands that can also jam (both contacts sticking at
 ``v_o = 0``) by keeping ``-B v_c`` outside the combined friction cone.
@@ -219,10 +220,29 @@ def feasible_fraction(state: ContactState, p2: Array, uncertainty: Uncertainty, 
 
 def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push: float,
                           beta: tuple[float, ...] = (1.0, 1.0), uncertainty: Uncertainty | None = None,
-                          solver: str | None = None, maximize_margin: bool = False, force_weight: float = 0.1,
+                          solver: str | None = None, maximize_margin: bool | None = None, force_weight: float = 0.1,
                           force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
                           predict: bool = True, require_unique: bool = True) -> Command:
     """QP command at a prepared contact state (see :func:`synthesize`)."""
+    if maximize_margin is None:
+        cmd = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
+                                    solver=solver, maximize_margin=False, force_weight=force_weight,
+                                    force_margin=force_margin, slide_margin=slide_margin, tol=tol,
+                                    predict=predict or len(state.contacts) == 2, require_unique=require_unique)
+        if len(state.contacts) != 2 or cmd.details.get("robust") or cmd.predicted is None \
+                or cmd.predicted.status != "ambiguous":
+            return cmd if predict else replace(cmd, predicted=None)
+        # two contacts whose nominal command can also jam: look for one with a unique outcome
+        try:
+            better = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
+                                           solver=solver, maximize_margin=True, force_weight=force_weight,
+                                           force_margin=force_margin, slide_margin=slide_margin, tol=tol,
+                                           predict=predict, require_unique=True)
+        except InfeasibleError as exc:
+            cmd.details["ambiguous"] = str(exc)
+            return cmd if predict else replace(cmd, predicted=None)
+        better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
+        return better
     from .forward import predict as forward_predict
 
     su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
@@ -312,7 +332,8 @@ def _kinds(modes: tuple[str, ...]) -> list[str]:
     return out
 
 
-def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False, maximize_margin: bool = False,
+def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False,
+               maximize_margin: bool | None = None,
                pose: Pose | None = None, contacts: tuple[ContactSpec, ...] | None = None, force_weight: float = 0.1,
                force_margin: float = 0.2, slide_margin: float = 0.2, predict: bool = True,
                require_unique: bool = True) -> Command:
@@ -326,9 +347,11 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
         qpsolvers backend name (default ``"daqp"``).
     nominal : bool
         Ignore ``[uncertainty]``.
-    maximize_margin : bool
-        Choose the force split and push to maximize the smallest normal force (always on for two
-        contacts under uncertainty).
+    maximize_margin : bool or None
+        Choose the force split and push to maximize the smallest normal force and exclude jamming
+        (two contacts). ``None`` (default): on for two contacts under uncertainty, and for two
+        nominal contacts whose plain command has an ambiguous forward outcome (it could also jam);
+        ``False``: never (the plain QP, equal to the closed form for ``B = b I``).
     force_weight : float
         Weight of the force targets against velocity tracking.
     force_margin : float

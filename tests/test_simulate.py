@@ -26,8 +26,9 @@ def _free_box(y: float, phi: float = 0.0, mu: float = 0.3, goal=(0.0, 0.25, 0.0)
                          "goal": {"x": goal[0], "y": goal[1], "phi": goal[2]}})
 
 
-#: Problems built to fail with some method, and how (the pessimistic ambiguity rule follows the jam).
-EXPECTED = {("peg-in-hole-wedging-mu1", "closed-form"): "jammed", ("peg-in-hole-wedging-mu1", "qp"): "jammed"}
+#: Problems built to fail with some method, and how: the wedging peg's closed-form command can jam
+#: beside sliding and the simulator follows the jam (pessimistic rule); the QP avoids the jam.
+EXPECTED = {("peg-in-hole-wedging-mu1", "closed-form"): "jammed"}
 
 
 @pytest.mark.parametrize("method", ["closed-form", "qp"])

@@ -33,6 +33,8 @@ def _closed_form_well_posed(pr):
         return None
     if "stick" in cf.desired_modes:
         return None  # the closed form pushes along a cone edge: marginal, the QP aims at the cone's centre
+    if cf.predicted is not None and cf.predicted.status != "unique":
+        return None  # its outcome is not determined (e.g. it can also jam): not well posed
     return cf
 
 
@@ -185,11 +187,16 @@ def test_unknown_solver_is_a_clear_error():
 
 
 def test_wedging_peg_file_closed_form_ambiguous_qp_unique():
-    """problems/peg-in-hole-wedging-mu1: the closed form can jam beside sliding; the margin QP's outcome is unique."""
+    """problems/peg-in-hole-wedging-mu1: the closed form can jam beside sliding; the margin QP's outcome is unique,
+    and the default QP switches to it by itself."""
     pr = load_problem(ROOT / "problems" / "peg-in-hole-wedging-mu1.toml")
     cf = closed_form_command(pr)
     assert cf.predicted.status == "ambiguous"
     assert any(all(m == "stick" for m in s.modes) for s in cf.predicted.solutions)
+    plain = synthesize(pr, maximize_margin=False)
+    assert np.allclose(plain.v_c, cf.v_c, atol=1e-9) and plain.predicted.status == "ambiguous"
+    auto = synthesize(pr)
+    assert auto.predicted.status == "unique" and "auto_margin" in auto.details
     qp = synthesize(pr, maximize_margin=True)
     assert qp.predicted.status == "unique" and tuple(qp.predicted.solutions[0].modes) == qp.desired_modes
     assert np.allclose(qp.predicted.solutions[0].v_o, qp.v_t, rtol=0.05, atol=0.05 * np.linalg.norm(qp.v_t))
