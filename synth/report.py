@@ -231,6 +231,10 @@ class ProblemReport:
             nominal.append("a contact is meant to stick: the closed form pushes along a friction-cone edge (the "
                            "sticking force lies on the cone's boundary, zero friction reserve), the QP pushes "
                            "along n' (tangential force target 0, inside the cone)")
+        if self.qp.details.get("auto_margin"):
+            nominal.append("the closed form's outcome is ambiguous (the object can also jam, both contacts "
+                           "sticking): the QP chooses a command whose forward outcome is unique, keeping -B v_c "
+                           "outside the combined friction cone")
         if not nominal and (qn is not None or self.uncertainty is None):
             nominal.append("unexpected: the nominal QP differs from the closed form with B = b I and no sticking "
                            "contact")
@@ -281,7 +285,7 @@ def _command_info(method: str, make: Callable[[], Any], v_t_desired: Any, modes_
     info.v_c, info.v_t, info.v_f = _floats(cmd.v_c), _floats(cmd.v_t), _floats(cmd.v_f)
     info.desired_modes = list(cmd.desired_modes)
     info.details = {k: v for k, v in cmd.details.items() if k in ("edges", "scenarios", "robust", "beta",
-                                                                   "normal_force_margin")}
+                                                                   "normal_force_margin", "auto_margin")}
     if cmd.solver is not None:
         info.details["solver"] = f"{cmd.solver.name} ({cmd.solver.status})"
     pred = cmd.predicted
