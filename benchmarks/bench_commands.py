@@ -14,9 +14,9 @@ from pathlib import Path
 
 from synth import load_problem
 from synth.closed_form import closed_form_from_state
-from synth.simulate import simulate
+from synth.simulation import simulate
 from synth.state import contact_state
-from synth.synthesize import synthesize_from_state
+from synth.synthesis import synthesize_from_state
 
 ROOT = Path(__file__).resolve().parent.parent
 

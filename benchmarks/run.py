@@ -29,9 +29,9 @@ from synth.command import desired_modes, desired_velocity  # noqa: E402
 from synth.forward import predict  # noqa: E402
 from synth.qp import build_command_qp, force_targets, solve_qp  # noqa: E402
 from synth.scenarios import Scenario, perturb_state  # noqa: E402
-from synth.simulate import simulate  # noqa: E402
+from synth.simulation import simulate  # noqa: E402
 from synth.state import contact_state  # noqa: E402
-from synth.synthesize import synthesize_from_state  # noqa: E402
+from synth.synthesis import synthesize_from_state  # noqa: E402
 
 
 def timeit(f: Callable[[], object], n: int) -> tuple[float, float]:

@@ -21,13 +21,13 @@ if TYPE_CHECKING:
     from .detect import detect_contacts
     from .errors import IllPosedError, InfeasibleError, ProblemFileError, SolverError, SynthError
     from .forward import Prediction, Solution, predict
-    from .margins import Margins, margins
     from .polygon import Polygon
     from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
     from .problem_file import load_problem, make_problem
-    from .simulate import SimulationResult, simulate
+    from .robustness import Margins, margins
+    from .simulation import SimulationResult, simulate
     from .state import ContactState, contact_state
-    from .synthesize import synthesize
+    from .synthesis import synthesize
 
 #: Where each public name lives; modules are imported on first use, so that ``import synth`` (and
 #: ``synth --help``) stays fast and numpy, scipy, qpsolvers are loaded only when needed.
@@ -40,13 +40,13 @@ _LAZY = {
     "ContactState": "state",
     "IllPosedError": "errors",
     "InfeasibleError": "errors",
-    "Margins": "margins",
+    "Margins": "robustness",
     "Polygon": "polygon",
     "Pose": "problem",
     "Prediction": "forward",
     "Problem": "problem",
     "ProblemFileError": "errors",
-    "SimulationResult": "simulate",
+    "SimulationResult": "simulation",
     "Solution": "forward",
     "SolverError": "errors",
     "SolverInfo": "command",
@@ -62,10 +62,10 @@ _LAZY = {
     "detect_contacts": "detect",
     "load_problem": "problem_file",
     "make_problem": "problem_file",
-    "margins": "margins",
+    "margins": "robustness",
     "predict": "forward",
-    "simulate": "simulate",
-    "synthesize": "synthesize",
+    "simulate": "simulation",
+    "synthesize": "synthesis",
 }
 
 

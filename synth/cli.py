@@ -97,7 +97,7 @@ def _command_for(problem: Any, args: argparse.Namespace) -> Any:
         from .closed_form import closed_form_command
 
         return closed_form_command(problem, paper_literal=getattr(args, "paper_literal", False))
-    from .synthesize import synthesize
+    from .synthesis import synthesize
 
     return synthesize(problem, solver=args.solver, nominal=args.nominal,
                       maximize_margin=True if getattr(args, "maximize_margin", False) else None)
@@ -105,7 +105,7 @@ def _command_for(problem: Any, args: argparse.Namespace) -> Any:
 
 def cmd_command(args: argparse.Namespace) -> int:
     """Compute a command and print it with its prediction and margins."""
-    from .margins import margins_from_state
+    from .robustness import margins_from_state
     from .state import contact_state
 
     problem = _load(args.file)
@@ -126,9 +126,9 @@ def cmd_margins(args: argparse.Namespace) -> int:
     """Closed-form and QP commands side by side with their margins."""
     from .closed_form import closed_form_command
     from .errors import SynthError
-    from .margins import margins_from_state
+    from .robustness import margins_from_state
     from .state import contact_state
-    from .synthesize import synthesize
+    from .synthesis import synthesize
 
     problem = _load(args.file)
     state = contact_state(problem)
@@ -155,7 +155,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Closed-loop simulation from the start toward the goal."""
     from pathlib import Path
 
-    from .simulate import simulate
+    from .simulation import simulate
 
     problem = _load(args.file)
     v_c = _parse_vec(args.velocity, "--velocity") if args.velocity else None

@@ -39,7 +39,8 @@ from numpy.typing import NDArray
 from .contact import ContactGeometry, basic_contact, contact_geometry
 from .polygon import Polygon
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .simulate import penetration_depth
+from .simulation import penetration_depth
+from .task import Task
 
 Array = NDArray[np.float64]
 
@@ -275,17 +276,50 @@ def default_start_error(u: Uncertainty | None) -> tuple[float, float, float]:
     return (u.position, u.position, u.normal_angle)
 
 
+def task_anchors(task: Task) -> Anchors:
+    """Anchors of a task: the declared contacts of every contact step at that step's goal."""
+    refs = [(c, s.goal) for s in task.steps for c in s.contacts]
+    return anchors(task.base.mobile, task.base.fixed, refs, task.base.rho, task.start)
+
+
+def plant_task(task: Task, pert: Perturbation, anc: Anchors | None = None) -> Task:
+    """The plant of ``task`` under ``pert``: perturbed polygons and friction, the start moved by
+    the start error and re-projected onto the first step's contacts (if any)."""
+    anc = task_anchors(task) if anc is None else anc
+    mobile, fixed = perturbed_polygons(task.base.mobile, task.base.fixed, anc, pert)
+    dx, dy, dphi = pert.start_error
+    s0 = Pose(task.start.x + dx, task.start.y + dy, task.start.phi + dphi)
+    world = task.with_world(mobile, fixed, pert.mu, s0)
+    first = world.step_problem(0, s0)
+    return world.with_world(mobile, fixed, None, project_pose(first, first.contacts, s0))
+
+
+def task_goal_offsets(model: Task, plant: Task) -> list[float]:
+    """Per step, the model-plant goal offset of :func:`goal_offset` for contact steps that end at
+    their goal (``until = "goal"``), 0 for the others."""
+    out = []
+    for k, s in enumerate(model.steps):
+        if s.free or s.until != "goal":
+            out.append(0.0)
+            continue
+        out.append(goal_offset(model.step_problem(k), plant.step_problem(k)))
+    return out
+
+
+
 @dataclass(frozen=True)
 class PlantSample:
-    """A drawn plant: the perturbation, the plant problem (its ``start`` is the valid perturbed
-    start) and how many draws it took to get a valid start."""
+    """A drawn plant: the perturbation, the plant (a problem or a task, whose start is the valid
+    perturbed start), how many draws it took to get a valid start, and the per-step goal offsets
+    (one entry for a problem)."""
 
     perturbation: Perturbation
-    plant: Problem
+    plant: Problem | Task
     attempts: int
+    goal_offsets: tuple[float, ...]
 
 
-def draw_plant(problem: Problem, rng: np.random.Generator, *, scale: float = 1.0,
+def draw_plant(source: Problem | Task, rng: np.random.Generator, *, scale: float = 1.0,
                start_error: Sequence[float] | None = None, max_attempts: int = 100) -> PlantSample:
     """Draw perturbations until the re-projected start is valid (:func:`start_defect`).
 
@@ -295,13 +329,21 @@ def draw_plant(problem: Problem, rng: np.random.Generator, *, scale: float = 1.0
         When ``max_attempts`` draws all give an invalid start (the set is too large for the
         contact situation).
     """
-    se = default_start_error(problem.uncertainty) if start_error is None else tuple(start_error)
-    anc = problem_anchors(problem)
+    base = source.base if isinstance(source, Task) else source
+    se = default_start_error(base.uncertainty) if start_error is None else tuple(start_error)
+    anc = task_anchors(source) if isinstance(source, Task) else problem_anchors(source)
     why = None
     for k in range(1, max_attempts + 1):
-        pert = sample_perturbation(problem.uncertainty, problem.mu, len(problem.fixed), se, rng, scale)
-        plant = plant_problem(problem, pert, anc)
-        why = start_defect(plant, plant.contacts, plant.start)
-        if why is None:
-            return PlantSample(pert, plant, k)
-    raise RuntimeError(f"{problem.path}: no valid perturbed start in {max_attempts} draws (last: {why})")
+        pert = sample_perturbation(base.uncertainty, base.mu, len(base.fixed), se, rng, scale)
+        if isinstance(source, Task):
+            tp = plant_task(source, pert, anc)
+            first = tp.step_problem(0)
+            why = start_defect(first, first.contacts, tp.start)
+            if why is None:
+                return PlantSample(pert, tp, k, tuple(task_goal_offsets(source, tp)))
+        else:
+            pp = plant_problem(source, pert, anc)
+            why = start_defect(pp, pp.contacts, pp.start)
+            if why is None:
+                return PlantSample(pert, pp, k, (goal_offset(source, pp),))
+    raise RuntimeError(f"{base.path}: no valid perturbed start in {max_attempts} draws (last: {why})")

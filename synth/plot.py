@@ -14,7 +14,7 @@ from .contact import contact_geometries
 from .problem import Pose, Problem
 
 if TYPE_CHECKING:
-    from .simulate import SimulationResult
+    from .simulation import SimulationResult
 
 
 def _mpl() -> Any:
@@ -105,7 +105,7 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     ax.plot(xy[:, 0], xy[:, 1], "-", color="#08519c", lw=1.0)
     scale = 0.3 * problem.size / max(1e-300, max((max(s.lam_n, default=0.0) for s in steps), default=0.0) or 1.0)
     from .contact import contact_geometry
-    from .simulate import _key
+    from .simulation import _key
 
     for i in idx[:-1] if len(idx) > 1 else idx:
         if i >= len(steps):

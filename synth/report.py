@@ -6,8 +6,8 @@ For every problem file the report computes, at the start configuration,
   and the printed-paper variant (``closed_form_command(..., paper_literal=True)``);
 - the forward-model outcome of each (status, modes, ``v_o``, ``lam_n``, ``lam_t``) and how far the
   predicted motion is from the desired motion ``v_t``;
-- the robustness margins (:func:`synth.margins.margins_from_state`) of the closed form and the QP;
-- the closed-loop simulation (:func:`synth.simulate.simulate`) with each method (the QP over the
+- the robustness margins (:func:`synth.robustness.margins_from_state`) of the closed form and the QP;
+- the closed-loop simulation (:func:`synth.simulation.simulate`) with each method (the QP over the
   problem's uncertainty set at every step when it has one, like the QP command of the tables),
 
 and writes a self-contained HTML page (``index.html``: pictures as base64 PNG data URIs, CSS
@@ -274,7 +274,7 @@ def _command_info(method: str, make: Callable[[], Any], v_t_desired: Any, modes_
     import numpy as np
 
     from .errors import SynthError
-    from .margins import margins_from_state
+    from .robustness import margins_from_state
 
     info = CommandInfo(method)
     try:
@@ -315,7 +315,7 @@ def _command_info(method: str, make: Callable[[], Any], v_t_desired: Any, modes_
 
 def _sim_info(problem: Any, method: str, solver: str | None) -> tuple[SimInfo, Any]:
     from .errors import SynthError
-    from .simulate import simulate
+    from .simulation import simulate
 
     t0 = time.perf_counter()
     # The QP of the report is the robust one when the problem has an uncertainty set: so is the closed loop's.
@@ -381,7 +381,7 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     from .errors import SynthError
     from .problem_file import load_problem
     from .state import contact_state
-    from .synthesize import synthesize
+    from .synthesis import synthesize
 
     try:
         problem = load_problem(rep.path)
@@ -1107,7 +1107,7 @@ def observations(report: Report) -> list[str]:
 
 def document(report: Report) -> list[Block]:
     """The whole report as blocks: summary, observations, then one section per problem."""
-    from .margins import MU_MAX
+    from .robustness import MU_MAX
 
     n = len(report.problems)
     blocks: list[Block] = [

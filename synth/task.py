@@ -22,7 +22,7 @@ from .errors import ProblemFileError, SynthError
 from .polygon import Polygon
 from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 from .problem_file import COMMAND_KEYS, _command, _contact, _Reader, make_problem
-from .simulate import SimulationResult, _key, simulate
+from .simulation import SimulationResult, _key, simulate
 
 Until = Literal["goal", "contact", "lost"]
 
@@ -194,7 +194,8 @@ class TaskResult:
             if sim.steps:
                 t0 = out[-1].t
             amb += sim.ambiguous_steps
-        return SimulationResult(self.reason, f"task {self.task.name}", out, self.final_pose, 0.0,
+        return SimulationResult("goal" if self.success else self.reason, f"task {self.task.name}", out,
+                                self.final_pose, 0.0,
                                 self.max_penetration, amb, self.method, self.task.size)
 
     def summary(self) -> dict[str, Any]:

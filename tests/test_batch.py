@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from synth import IllPosedError
 from synth.batch import ContactArrays, synthesize_many
 from synth.state import contact_state
-from synth.synthesize import synthesize
+from synth.synthesis import synthesize
 
 from .strategies import SETTINGS, scenarios
 

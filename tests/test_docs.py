@@ -106,8 +106,11 @@ def test_failing_examples_fail_as_shown(path: Path, line: int, cmd: str, shown: 
 
 @pytest.mark.parametrize("path", [p for p in DOCS if _blocks(p, "toml")], ids=lambda p: p.name)
 def test_toml_blocks_are_valid(path: Path) -> None:
-    """Every toml block parses; every one with a [mobile] table is a valid problem."""
+    """Every toml block parses; every one with a [mobile] table is a valid problem (a valid task
+    when it has [[steps]], docs/task-format.md)."""
+    from synth.task import make_task
+
     for line, body in _blocks(path, "toml"):
         data = tomllib.loads(body)
         if "mobile" in data:
-            make_problem(data, path=f"{path.name}, block at line {line}")
+            (make_task if "steps" in data else make_problem)(data, path=f"{path.name}, block at line {line}")

@@ -23,9 +23,9 @@ import pytest
 from PIL import Image
 
 from synth import closed_form_command, load_problem, synthesize
-from synth.margins import margins_from_state
 from synth.report import build_report
-from synth.simulate import simulate
+from synth.robustness import margins_from_state
+from synth.simulation import simulate
 from synth.state import contact_state
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,7 +17,7 @@ from synth.forward import predict
 from synth.problem import Uncertainty
 from synth.scenarios import perturb_state, sample_scenarios
 from synth.state import contact_state
-from synth.synthesize import synthesize
+from synth.synthesis import synthesize
 
 from .strategies import SETTINGS, box_problem, rot, scenarios
 

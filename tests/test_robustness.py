@@ -12,10 +12,10 @@ import pytest
 from synth import load_problem
 from synth.closed_form import closed_form_command
 from synth.forward import predict
-from synth.margins import margins, margins_from_state
+from synth.robustness import margins, margins_from_state
 from synth.scenarios import Scenario, perturb_state
 from synth.state import contact_state
-from synth.synthesize import synthesize
+from synth.synthesis import synthesize
 
 from .strategies import box_problem, rot
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from synth import load_problem, make_problem
-from synth.simulate import penetration_depth, simulate
+from synth.simulation import penetration_depth, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))

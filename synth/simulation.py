@@ -284,7 +284,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                                                predict=False)
                     u, dmodes = c.v_c, c.desired_modes
                 else:
-                    from .synthesize import synthesize_from_state
+                    from .synthesis import synthesize_from_state
 
                     c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
                                               uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,

@@ -1,0 +1,434 @@
+"""Monte Carlo uncertainty-margin analysis: ``synth sweep FILE --samples N``.
+
+Every sample draws a plant (:mod:`synth.plant`: a physically consistent perturbed world and start)
+from the problem's or task's ``[uncertainty]`` scaled by one of ``scales``, and runs the closed-loop
+simulation in it with the closed-form command and with the robust QP command (synthesized over the
+file's uncertainty set at every step). The output: success rates with Wilson 95% intervals per
+method and scale, margin distributions, a CSV with one row per sample and method, a JSON summary
+and plots. Description: ``docs/sweep.md``.
+
+Reproducibility: sample ``i`` gets the ``i``-th child of ``numpy.random.SeedSequence(seed)`` and
+scale ``scales[i % len(scales)]``, so the results do not depend on where or in which order the
+samples run (in process, a local process pool, or a Dask cluster).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tomllib
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ProblemFileError
+from .plant import default_start_error, draw_plant
+from .problem import Problem
+from .progress import Progress
+from .simulation import SimulationResult, _key, simulate_safely
+from .task import Task, TaskResult, is_task_data, make_task, run_task
+
+#: Default scales of the uncertainty set (and of the start error).
+DEFAULT_SCALES = (0.25, 0.5, 1.0, 1.5, 2.0)
+METHODS = ("closed-form", "qp")
+#: The goal tolerance of a run is ``1e-3 size + GOAL_SLACK * d``, ``d`` the model-plant goal offset
+#: (:func:`synth.plant.goal_offset`): the controller steers toward the model's goal along the plant's
+#: C-face and settles near, not exactly at, the plant's nearest configuration.
+GOAL_SLACK = 2.0
+Z95 = 1.959963984540054
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion ``successes / n`` (default 95%).
+
+    ``(p + z^2 / 2n -+ z sqrt(p (1 - p) / n + z^2 / 4n^2)) / (1 + z^2 / n)``; ``(0, 1)`` for ``n = 0``.
+    """
+    if n <= 0:
+        return (0.0, 1.0)
+    p = successes / n
+    d = 1.0 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    lo = 0.0 if successes == 0 else max(0.0, min(p, c - h))
+    hi = 1.0 if successes == n else min(1.0, max(p, c + h))
+    return (lo, hi)
+
+
+def load_source(path: str | Path) -> Problem | Task:
+    """Load a problem file or a task file (a file with ``[[steps]]``)."""
+    from .problem_file import make_problem
+
+    p = str(path)
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ProblemFileError(p, "", "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(p, "", f"cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(p, "", f"is not valid TOML: {exc}") from None
+    return make_task(data, path=p) if is_task_data(data) else make_problem(data, path=p)
+
+
+@dataclass(frozen=True)
+class SampleSpec:
+    """What one sample needs; picklable (sent to worker processes or Dask workers)."""
+
+    source: Problem | Task
+    index: int
+    seed: np.random.SeedSequence
+    scale: float
+    start_error: tuple[float, float, float]
+    methods: tuple[str, ...]
+    dt: float | None
+
+
+def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[str]]) -> float:
+    best = math.inf
+    for sim, keys in zip(sims, desired, strict=True):
+        for s in sim.steps:
+            for k, ln in zip(s.contacts, s.lam_n, strict=True):
+                if k in keys:
+                    best = min(best, ln)
+    return best if math.isfinite(best) else math.nan
+
+
+def _fmt(x: Any) -> Any:
+    if isinstance(x, (bool, np.bool_)):
+        return int(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return repr(float(x))
+    return x
+
+
+def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
+    """Draw the plant of one sample and run every method in it: one row per method."""
+    rng = np.random.default_rng(spec.seed)
+    src = spec.source
+    base = src.base if isinstance(src, Task) else src
+    row0: dict[str, Any] = {"sample": spec.index, "scale": spec.scale}
+    try:
+        ps = draw_plant(src, rng, scale=spec.scale, start_error=spec.start_error)
+    except RuntimeError as exc:
+        return [{**row0, "method": m, "success": 0, "reason": "invalid-plant", "message": str(exc)}
+                for m in spec.methods]
+    pert = ps.perturbation
+    row0.update({"magnitude": pert.magnitude(base.uncertainty, base.mu, spec.start_error), "attempts": ps.attempts,
+                 "mu": math.nan if pert.mu is None else pert.mu})
+    for f, (th, sh) in enumerate(zip(pert.fixed_theta, pert.fixed_shift, strict=True)):
+        row0[f"fixed{f}_theta"] = th
+        row0[f"fixed{f}_shift"] = sh
+    row0.update({"grasp_theta": pert.grasp_theta, "grasp_shift": pert.grasp_shift,
+                 "start_dx": pert.start_error[0], "start_dy": pert.start_error[1], "start_dphi": pert.start_error[2],
+                 "start_x": ps.plant.start.x, "start_y": ps.plant.start.y, "start_phi": ps.plant.start.phi,
+                 "goal_offset": max(ps.goal_offsets)})
+    rows = []
+    for m in spec.methods:
+        row = dict(row0, method=m)
+        if isinstance(src, Task):
+            assert isinstance(ps.plant, Task)
+            tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
+                                      goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
+            sims = [s.simulation for s in tr.steps if s.simulation is not None]
+            desired = [{_key(c) for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
+            last = sims[-1] if sims else None
+            failed = tr.failed_step
+            row.update({"success": int(tr.success), "reason": tr.reason,
+                        "message": "" if failed is None else failed.message,
+                        "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
+                        "final_error": math.nan if last is None else last.final_error,
+                        "min_normal_force": _min_normal_force(sims, desired),
+                        "max_penetration": tr.max_penetration})
+        else:
+            assert isinstance(ps.plant, Problem)
+            sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
+                                  goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
+                                  uncertainty=src.uncertainty if m == "qp" else None)
+            row.update({"success": int(sim.reached_goal), "reason": sim.reason,
+                        "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
+                        "control_steps": len(sim.steps), "final_error": sim.final_error,
+                        "min_normal_force": _min_normal_force([sim], [{_key(c) for c in src.contacts}]),
+                        "max_penetration": sim.max_penetration})
+        rows.append(row)
+    return rows
+
+
+def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    n = len(rows)
+    k = sum(int(r["success"]) for r in rows)
+    lo, hi = wilson_interval(k, n)
+
+    def q(key: str, qs: Sequence[float]) -> dict[str, float | None]:
+        v = np.array([float(r[key]) for r in rows if key in r and not math.isnan(float(r[key]))])
+        out: dict[str, float | None] = {}
+        for name, x in zip(("min", "p05", "median", "p95", "max"), qs, strict=False):
+            out[name] = float(np.quantile(v, x)) if v.size else None
+        return out
+
+    return {"n": n, "successes": k, "rate": k / n if n else None, "wilson95": [lo, hi],
+            "reasons": dict(sorted(Counter(str(r["reason"]) for r in rows).items())),
+            "min_normal_force": q("min_normal_force", (0.0, 0.05, 0.5, 0.95, 1.0)),
+            "final_error": q("final_error", (0.0, 0.05, 0.5, 0.95, 1.0)),
+            "control_steps": q("control_steps", (0.0, 0.05, 0.5, 0.95, 1.0))}
+
+
+@dataclass
+class SweepResult:
+    """Rows (one per sample and method, in sample order) and the sweep's settings."""
+
+    source: Problem | Task
+    rows: list[dict[str, Any]]
+    seed: int
+    samples: int
+    scales: tuple[float, ...]
+    start_error: tuple[float, float, float]
+    methods: tuple[str, ...]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def by_method(self, method: str, scale: float | None = None) -> list[dict[str, Any]]:
+        """The rows of ``method`` (at ``scale`` when given)."""
+        return [r for r in self.rows if r["method"] == method and (scale is None or r["scale"] == scale)]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary: success rates with Wilson 95% intervals, overall and per scale, and
+        margin distributions per method; the paired outcome counts of the first two methods."""
+        base = self.source.base if isinstance(self.source, Task) else self.source
+        u = base.uncertainty
+        out: dict[str, Any] = {
+            "source": base.path, "name": base.name, "kind": "task" if isinstance(self.source, Task) else "problem",
+            "samples": self.samples, "seed": self.seed, "scales": list(self.scales),
+            "start_error": list(self.start_error),
+            "uncertainty": None if u is None else {"mu": None if u.mu is None else list(u.mu),
+                                                   "normal_angle": u.normal_angle, "position": u.position},
+            "methods": {}, **self.meta}
+        for m in self.methods:
+            out["methods"][m] = {"overall": _stats(self.by_method(m)),
+                                 "by_scale": {repr(s): _stats(self.by_method(m, s)) for s in self.scales}}
+        if len(self.methods) >= 2:
+            a, b = self.methods[:2]
+            sa = {r["sample"]: int(r["success"]) for r in self.by_method(a)}
+            sb = {r["sample"]: int(r["success"]) for r in self.by_method(b)}
+            pairs = Counter((sa[i], sb[i]) for i in sa)
+            out["paired"] = {"methods": [a, b], "both": pairs[(1, 1)], f"only {a}": pairs[(1, 0)],
+                             f"only {b}": pairs[(0, 1)], "neither": pairs[(0, 0)]}
+        return out
+
+    def columns(self) -> list[str]:
+        """CSV columns: every key of every row, in first-seen order."""
+        cols: list[str] = []
+        for r in self.rows:
+            for k in r:
+                if k not in cols:
+                    cols.append(k)
+        return cols
+
+    def write_csv(self, path: str | Path) -> None:
+        """One row per sample and method, every sampled parameter and outcome (floats as ``repr``)."""
+        cols = self.columns()
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for r in self.rows:
+                w.writerow([_fmt(r.get(c, "")) for c in cols])
+
+    def write(self, out: str | Path) -> dict[str, str]:
+        """Write ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png`` and ``margins.png``
+        into directory ``out``; returns their paths."""
+        d = Path(out)
+        d.mkdir(parents=True, exist_ok=True)
+        files = {"csv": str(d / "samples.csv"), "summary": str(d / "summary.json"),
+                 "success_plot": str(d / "success_vs_uncertainty.png"), "margins_plot": str(d / "margins.png")}
+        self.write_csv(files["csv"])
+        plot_success(self, files["success_plot"])
+        plot_margins(self, files["margins_plot"])
+        s = self.summary()
+        s["files"] = files
+        Path(files["summary"]).write_text(json.dumps(s, indent=2, default=float) + "\n")
+        return files
+
+
+def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
+                 start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS,
+                 dt: float | None = None) -> list[SampleSpec]:
+    """The samples of a sweep: sample ``i`` has the ``i``-th child seed of ``SeedSequence(seed)`` and
+    scale ``scales[i % len(scales)]``."""
+    base = source.base if isinstance(source, Task) else source
+    se = default_start_error(base.uncertainty) if start_error is None else tuple(float(x) for x in start_error)
+    if len(se) != 3:
+        raise ValueError(f"start_error must be three numbers (dx, dy, dphi), got {se!r}")
+    children = np.random.SeedSequence(seed).spawn(samples)
+    sc = tuple(float(s) for s in scales)
+    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt)
+            for i in range(samples)]
+
+
+def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
+          scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
+          start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
+          progress: bool = False) -> SweepResult:
+    """Run a Monte Carlo sweep of ``source`` (a problem or a task).
+
+    Parameters
+    ----------
+    source : Problem or Task
+        What to sweep (see :func:`load_source`).
+    samples : int
+        Number of plants drawn; each runs every method.
+    seed : int
+        Root seed; the same seed gives identical rows wherever the samples run.
+    workers : int, optional
+        Local worker processes (default ``os.cpu_count()``); 1 runs in this process.
+    scheduler : str, optional
+        Address of a Dask distributed scheduler: run the samples there with ``client.map``.
+    scales : sequence of float
+        Scales of the uncertainty set (and of the start error), cycled over the samples.
+    start_error : (dx, dy, dphi), optional
+        Bounds of the start-pose error at scale 1 [length, length, rad]; default
+        ``(position, position, normal_angle)`` of the uncertainty set.
+    methods : sequence of str
+        ``"closed-form"`` and/or ``"qp"``.
+    dt : float, optional
+        Control period passed to the simulator (default: the simulator's).
+    progress : bool
+        Progress bar on stderr.
+    """
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; valid: {', '.join(METHODS)}")
+    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
+    label = f"sweep {source.name}"
+    results: list[list[dict[str, Any]] | None] = [None] * samples
+    with Progress(samples, label, enabled=progress) as bar:
+        done = 0
+
+        def record(i: int, rows: list[dict[str, Any]]) -> None:
+            nonlocal done
+            results[i] = rows
+            done += 1
+            bar.update(done)
+
+        if scheduler is not None:
+            _run_dask(specs, scheduler, record)
+            where = f"dask {scheduler}"
+        else:
+            k = (os.cpu_count() or 1) if workers is None else workers
+            if k <= 1:
+                for s in specs:
+                    record(s.index, run_sample(s))
+            else:
+                _run_pool(specs, k, record)
+            where = f"local, {k} worker{'s' if k != 1 else ''}"
+    rows = [r for rs in results if rs is not None for r in rs]
+    se = specs[0].start_error
+    return SweepResult(source, rows, seed, samples, tuple(float(s) for s in scales), se, tuple(methods),
+                       {"executor": where})
+
+
+def _run_pool(specs: list[SampleSpec], workers: int, record: Callable[[int, list[dict[str, Any]]], None]) -> None:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        futs = {ex.submit(run_sample, s): s.index for s in specs}
+        for f in as_completed(futs):
+            record(futs[f], f.result())
+
+
+def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list[dict[str, Any]]], None]) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        from .errors import SynthError
+
+        raise SynthError("--scheduler needs dask.distributed: pip install 'synth[dask]'") from exc
+    with Client(address) as client:
+        futs = client.map(run_sample, specs, pure=False)
+        index = {f.key: s.index for f, s in zip(futs, specs, strict=True)}
+        for f in as_completed(futs):
+            record(index[f.key], f.result())
+
+
+def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
+    """Success rate against the uncertainty scale per method, with Wilson 95% error bars."""
+    from .plot import _mpl
+
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=110)
+    for j, m in enumerate(res.methods):
+        xs, ys, lo, hi = [], [], [], []
+        for s in res.scales:
+            rows = res.by_method(m, s)
+            if not rows:
+                continue
+            k = sum(int(r["success"]) for r in rows)
+            a, b = wilson_interval(k, len(rows))
+            xs.append(s + (j - 0.5) * 0.02 * max(res.scales))
+            ys.append(k / len(rows))
+            lo.append(max(0.0, k / len(rows) - a))
+            hi.append(max(0.0, b - k / len(rows)))
+        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=m)
+    ax.set_xlabel("uncertainty scale (1 = the file's [uncertainty] and start error)")
+    ax.set_ylabel("success rate (Wilson 95%)")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{res.source.name}: {res.samples} samples", fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path)
+        plt.close(fig)
+    return fig
+
+
+def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
+    """Histograms of the smallest normal force over the run, the final error and the control steps."""
+    from .plot import _mpl
+
+    plt = _mpl()
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), dpi=110)
+    keys = [("min_normal_force", "smallest normal force of a desired contact"),
+            ("final_error", "final distance to the (last step's) goal"), ("control_steps", "control steps")]
+    for m in res.methods:
+        rows = res.by_method(m)
+        for ax, (key, _) in zip(axes, keys, strict=True):
+            v = [float(r[key]) for r in rows if key in r and not math.isnan(float(r[key]))]
+            if v:
+                ax.hist(v, bins=30, alpha=0.55, label=m)
+    for ax, (_, label) in zip(axes, keys, strict=True):
+        ax.set_xlabel(label, fontsize=8)
+        ax.set_ylabel("samples")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path)
+        plt.close(fig)
+    return fig
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    """A short table of the success rates."""
+    lines = [f"{summary['source']}: {summary['samples']} samples, seed {summary['seed']}, "
+             f"start error {summary['start_error']} ({summary.get('executor', '')})"]
+    head = f"  {'method':<12} {'scale':>6} {'n':>5} {'success':>8} {'rate':>7}  {'Wilson 95%':<16} reasons"
+    lines.append(head)
+    for m, d in summary["methods"].items():
+        for name, st in [*d["by_scale"].items(), ("all", d["overall"])]:
+            if not st["n"]:
+                continue
+            lo, hi = st["wilson95"]
+            reasons = ", ".join(f"{k} {v}" for k, v in st["reasons"].items())
+            lines.append(f"  {m:<12} {name:>6} {st['n']:>5} {st['successes']:>8} {st['rate']:>7.3f}  "
+                         f"[{lo:.3f}, {hi:.3f}]   {reasons}")
+    if "paired" in summary:
+        p = summary["paired"]
+        lines.append("  paired: " + ", ".join(f"{k} {v}" for k, v in p.items() if k != "methods"))
+    return "\n".join(lines)

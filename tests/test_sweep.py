@@ -1,0 +1,183 @@
+"""Monte Carlo sweeps: reproducible from the seed wherever they run, correct statistics, robust QP vs closed form,
+physically consistent plants."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synth import contact_geometry, detect_contacts, load_problem, make_problem
+from synth.plant import Perturbation, default_start_error, draw_plant, plant_problem, start_defect
+from synth.simulation import penetration_depth
+from synth.sweep import SweepResult, load_source, sweep, wilson_interval
+from synth.task import Task, load_task
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
+PEG_TASK = ROOT / "tasks" / "peg-in-hole-chamfer.toml"
+N = 6
+
+
+def _slow_box():
+    """Slow sliding with a firm push and a wide friction interval: the closed form, built for the
+    nominal mu = 0.3, sticks when the true mu is above about 0.4."""
+    with open(ROOT / "problems" / "box-on-table.toml", "rb") as fh:
+        data = tomllib.load(fh)
+    data["command"] = {"speed": 0.1, "push": 1.0}
+    data["goal"]["x"] = 0.1
+    data["uncertainty"] = {"mu": [0.2, 0.6], "normal_angle": 0.01, "position": 0.005}
+    return make_problem(data, path="slow-box")
+
+
+@pytest.fixture(scope="module")
+def box():
+    return _slow_box()
+
+
+@pytest.fixture(scope="module")
+def ref(box):
+    return sweep(box, N, seed=11, workers=1, scales=(1.0,))
+
+
+def test_wilson_interval_by_hand():
+    # 8 of 10, z = 1.96: centre (0.8 + z^2/20) / (1 + z^2/10), half-width z sqrt(0.016 + z^2/400) / (1 + z^2/10)
+    z = 1.959963984540054
+    d = 1 + z * z / 10
+    c = (0.8 + z * z / 20) / d
+    h = z * math.sqrt(0.8 * 0.2 / 10 + z * z / 400) / d
+    lo, hi = wilson_interval(8, 10)
+    assert math.isclose(lo, c - h) and math.isclose(hi, c + h)
+    assert round(lo, 4) == 0.4902 and round(hi, 4) == 0.9433
+    assert wilson_interval(0, 10) == (0.0, pytest.approx(z * z / (10 + z * z)))     # = 0.2775
+    assert wilson_interval(10, 10) == (pytest.approx(10 / (10 + z * z)), 1.0)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_summary_rates_and_intervals(box):
+    rows = []
+    for i in range(10):
+        rows.append({"sample": i, "scale": 1.0 if i < 5 else 2.0, "method": "closed-form", "success": int(i < 3),
+                     "reason": "goal" if i < 3 else "jammed", "min_normal_force": 0.1 * i, "final_error": 0.0,
+                     "control_steps": 10})
+        rows.append({"sample": i, "scale": 1.0 if i < 5 else 2.0, "method": "qp", "success": int(i != 9),
+                     "reason": "goal" if i != 9 else "ill-posed", "min_normal_force": 0.5, "final_error": 0.0,
+                     "control_steps": 12})
+    res = SweepResult(box, rows, 0, 10, (1.0, 2.0), (0.0, 0.0, 0.0), ("closed-form", "qp"))
+    s = res.summary()
+    cf, qp = s["methods"]["closed-form"], s["methods"]["qp"]
+    assert (cf["overall"]["successes"], cf["overall"]["n"], cf["overall"]["rate"]) == (3, 10, 0.3)
+    assert cf["overall"]["wilson95"] == list(wilson_interval(3, 10))
+    assert cf["by_scale"]["1.0"]["successes"] == 3 and cf["by_scale"]["2.0"]["successes"] == 0
+    assert qp["by_scale"]["2.0"]["rate"] == 0.8 and qp["overall"]["reasons"] == {"goal": 9, "ill-posed": 1}
+    assert cf["overall"]["min_normal_force"]["min"] == 0.0 and cf["overall"]["min_normal_force"]["max"] == 0.9
+    assert s["paired"] == {"methods": ["closed-form", "qp"], "both": 3, "only closed-form": 0, "only qp": 6,
+                           "neither": 1}
+
+
+def test_same_seed_gives_identical_results_in_a_process_pool(box, ref, tmp_path):
+    again = sweep(box, N, seed=11, workers=2, scales=(1.0,))
+    assert again.rows == ref.rows
+    ref.write_csv(tmp_path / "a.csv")
+    again.write_csv(tmp_path / "b.csv")
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+def test_different_seeds_differ(box, ref):
+    other = sweep(box, 1, seed=12, workers=1, scales=(1.0,), methods=("closed-form",))
+    assert other.rows[0]["mu"] != ref.rows[0]["mu"] and other.rows[0]["start_x"] != ref.rows[0]["start_x"]
+    same = sweep(box, 1, seed=11, workers=1, scales=(1.0,), methods=("closed-form",))
+    assert same.rows == ref.rows[:1]   # a prefix of the same seed
+
+
+def test_dask_cluster_gives_the_local_results(box, ref):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=None) as cl:
+        res = sweep(box, N, seed=11, scheduler=cl.scheduler_address, scales=(1.0,))
+    assert res.rows == ref.rows
+    assert res.meta["executor"].startswith("dask ")
+
+
+def test_robust_qp_beats_the_closed_form_that_loses_its_mode(ref):
+    s = ref.summary()["methods"]
+    cf, qp = s["closed-form"]["overall"], s["qp"]["overall"]
+    assert qp["rate"] >= cf["rate"]
+    assert cf["rate"] < 1.0 and qp["rate"] == 1.0
+    # the closed form fails by sticking (it loses the sliding mode), where the true mu is high
+    failed = [r for r in ref.by_method("closed-form") if not r["success"]]
+    assert {r["reason"] for r in failed} == {"jammed"}
+    assert min(r["mu"] for r in failed) > 0.35
+
+
+def _plants(source, scale, n=4, seed=5):
+    rng = np.random.default_rng(seed)
+    return [draw_plant(source, rng, scale=scale) for _ in range(n)]
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])
+def test_plant_start_keeps_the_listed_contacts_without_overlap(path):
+    pr = load_problem(path)
+    for scale in (1.0, 2.0):
+        for ps in _plants(pr, scale):
+            plant = ps.plant
+            assert start_defect(plant, plant.contacts, plant.start) is None
+            for c in plant.contacts:
+                g = contact_geometry(plant, c, plant.start)
+                assert abs(g.gap) <= pr.tol and g.inside_edge(pr.tol)
+            assert penetration_depth(plant, plant.start) <= pr.tol
+            found = {c.key() for c in detect_contacts(plant.mobile, plant.fixed, plant.start, 10 * pr.tol, plant.mu,
+                                                      pr.rho)}
+            assert {c.key() for c in plant.contacts} <= found
+            se = default_start_error(pr.uncertainty)
+            assert ps.perturbation.magnitude(pr.uncertainty, pr.mu, se) <= scale + 1e-12
+
+
+def test_two_contacts_on_one_polygon_stay_consistent(box):
+    """Table rotated by theta, box rotated by alpha in the gripper: the box re-seats flush, phi = theta - alpha."""
+    pert = Perturbation(0.5, (0.01,), (0.004,), 0.003, -0.002, (0.004, -0.003, 0.008))
+    plant = plant_problem(box, pert)
+    assert start_defect(plant, plant.contacts, plant.start) is None
+    assert math.isclose(plant.start.phi, 0.01 - 0.003, abs_tol=1e-12)
+    g0, g1 = (contact_geometry(plant, c, plant.start) for c in plant.contacts)
+    assert np.allclose(g0.n, [-math.sin(0.01), math.cos(0.01)]) and np.allclose(g0.n, g1.n)
+    assert all(c.mu == 0.5 for c in plant.contacts) and plant.mu == 0.5
+
+
+def test_plant_of_a_task_starts_free_and_moves_the_hole():
+    task = load_task(PEG_TASK)
+    for ps in _plants(task, 2.0):
+        plant = ps.plant
+        assert isinstance(plant, Task) and len(plant.steps) == len(task.steps)
+        first = plant.step_problem(0)
+        assert penetration_depth(first, plant.start) <= task.tol
+        assert detect_contacts(first.mobile, first.fixed, plant.start, 10 * task.tol, first.mu, first.rho) == []
+        assert not np.allclose(plant.base.fixed[0].vertices, task.base.fixed[0].vertices)
+        lo, hi = task.uncertainty.scaled(2.0, task.mu).mu
+        assert lo <= plant.base.mu <= hi
+
+
+def test_sweep_cli_writes_csv_summary_and_plots(tmp_path):
+    cmd = [sys.executable, "-m", "synth", "sweep", str(PEG_TASK), "--samples", "2", "--workers", "1", "--seed", "3",
+           "--scales", "1,2", "--methods", "closed-form", "--start-error", "0.01,0.01,0.02", "--out", str(tmp_path),
+           "--json"]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    doc = json.loads(out)
+    assert doc["kind"] == "task" and doc["samples"] == 2 and doc["start_error"] == [0.01, 0.01, 0.02]
+    assert set(doc["methods"]) == {"closed-form"}
+    for key in ("csv", "summary", "success_plot", "margins_plot"):
+        assert Path(doc["files"][key]).exists()
+    with open(doc["files"]["csv"]) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 and [r["scale"] for r in rows] == ["1.0", "2.0"]
+    for col in ("mu", "fixed0_theta", "fixed0_shift", "grasp_theta", "grasp_shift", "start_dx", "start_dy",
+                "start_dphi", "success", "reason", "min_normal_force", "final_error", "control_steps"):
+        assert col in rows[0]
+    assert json.loads(Path(doc["files"]["summary"]).read_text())["methods"] == doc["methods"]
+    assert isinstance(load_source(PEG_TASK), Task)
