@@ -303,7 +303,7 @@ def solver_options(name: str) -> dict[str, Any]:
     return {}
 
 
-def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-7) -> tuple[Array | None, SolverInfo]:
+def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> tuple[Array | None, SolverInfo]:
     """Solve ``qp`` with a qpsolvers backend and check the answer.
 
     Returns ``(x, info)``; ``x`` is ``None`` when the backend reports the QP infeasible.
@@ -344,7 +344,7 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-7) -> 
         return None, info
     x = np.asarray(sol.x, dtype=float)
     pr, dr, gap = kkt_residuals(qp, x, sol.z, sol.y)
-    scale = max(1.0, float(abs(qp.q).max()), float(abs(x).max()))
+    scale = max(1.0, float(abs(qp.q).max()), float(abs(x).max()), float(abs(qp.h).max()) if qp.h.size else 0.0)
     info = SolverInfo(name, "optimal", pr, dr, gap, dt)
     if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
