@@ -418,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sweep", help="Monte Carlo success rates under the uncertainty set",
                        description="Draw perturbed worlds (friction, contact normals and positions, start pose) from "
                        "the file's [uncertainty] at several scales, run the closed-loop simulation with the closed "
-                       "form and the robust QP in each, and report success rates with Wilson 95%% intervals, margin "
+                       "form and the robust QP in each, and report success rates with Wilson 95% intervals, margin "
                        "distributions, a CSV and plots (docs/sweep.md). FILE is a problem or a task file.")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--samples", type=int, default=100, help="number of sampled worlds (default 100)")
