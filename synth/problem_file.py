@@ -114,6 +114,12 @@ def load_problem(path: str | Path) -> Problem:
     ProblemFileError
         With the file, the field, the bad value and what would be valid.
     """
+    return make_problem(read_toml(path), path=str(path))
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The parsed TOML document at ``path``; a missing, unreadable or malformed file raises
+    :class:`ProblemFileError`."""
     p = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -122,10 +128,9 @@ def load_problem(path: str | Path) -> Problem:
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemFileError(p, "", f"cannot be read: {exc}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(p, "", f"is not valid TOML: {exc}") from None
-    return make_problem(data, path=p)
 
 
 def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:

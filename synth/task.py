@@ -9,7 +9,6 @@ there. :func:`run_task` executes the steps with :func:`synth.simulate`.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -21,7 +20,7 @@ from .detect import detect_contacts
 from .errors import ProblemFileError, SynthError
 from .polygon import Polygon
 from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
-from .problem_file import COMMAND_KEYS, _command, _contact, _Reader, make_problem
+from .problem_file import COMMAND_KEYS, _command, _contact, _Reader, make_problem, read_toml
 from .simulation import SimulationResult, _key, simulate
 
 Until = Literal["goal", "contact", "lost"]
@@ -224,18 +223,7 @@ def load_task(path: str | Path) -> Task:
     ProblemFileError
         With the file, the field (``steps[2].contacts[0].fixed_edge``) and the reason.
     """
-    p = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ProblemFileError(p, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemFileError(p, "", f"cannot be read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(p, "", f"is not valid TOML: {exc}") from None
-    return make_task(data, path=p)
+    return make_task(read_toml(path), path=str(path))
 
 
 def is_task_data(data: dict[str, Any]) -> bool:
