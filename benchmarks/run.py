@@ -66,9 +66,10 @@ def main() -> None:
     s1, s2 = contact_state(one), contact_state(two)
     c1, c2 = one.command, two.command
 
-    cf1 = timeit(lambda: closed_form_from_state(s1, one.p2, c1.speed, c1.push, predict=False), n)
+    g1 = one.p2
+    cf1 = timeit(lambda: closed_form_from_state(s1, g1, c1.speed, c1.push, predict=False), n)
     row("closed form, 1 contact (prepared state)", *cf1)
-    qp1 = timeit(lambda: synthesize_from_state(s1, one.p2, speed=c1.speed, push=c1.push, predict=False), n)
+    qp1 = timeit(lambda: synthesize_from_state(s1, g1, speed=c1.speed, push=c1.push, predict=False), n)
     row("QP nominal, 1 contact", *qp1, "closed form, 1 contact", cf1[0])
 
     # two contacts, 4 scenarios: nominal + 3 perturbed states, QP built and solved

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import Command, desired_modes, desired_velocity_t
+from .command import STICK_REL_TOL, Command, desired_velocity_t
 from .errors import IllPosedError
 from .problem import ContactSpec, Pose, Problem
 from .state import ContactState, contact_state
@@ -54,9 +54,14 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     v_t = desired_velocity_t(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
     senses = []
     edges = []
+    modes = []
+    vtn = vec3.norm(v_t)
     for k, geo in enumerate(contacts):
         g = geo.scalars
         npr, vf = g.n_prime, g.v_f
+        slip = vec3.dot(vf, v_t)
+        modes.append("stick" if abs(slip) <= STICK_REL_TOL * vtn * vec3.norm(vf) else
+                     ("slide+" if slip > 0 else "slide-"))
         # t_p is a positive multiple of n' x t_r
         sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
         base = vec3.scale(1.0 / vec3.norm(npr), npr) if paper_literal else npr
@@ -79,16 +84,19 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
         if nw <= 1e-12:
             raise IllPosedError("the weighted cone edges beta_i e_i + beta_j e_j cancel: no contact force direction")
         v_f = vec3.scale(-push / nw, w)
-    v_c = np.array((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]))
+    vecs = np.array(((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]), v_t, v_f))
+    v_c = vecs[0]
     method = "closed-form (paper-literal)" if paper_literal else "closed-form"
     predicted = None
     if predict:
         from .forward import predict as forward_predict
 
         predicted = forward_predict(state, v_c)
-    return Command(method, v_c, np.array(v_t), np.array(v_f), desired_modes(contacts, v_t), predicted,
-                   details={"edges": ["e_minus" if s < 0 else "e_plus" for s in senses], "beta": list(beta),
-                            "push": push, "speed": speed})
+    return Command(method, v_c, vecs[1], vecs[2], tuple(modes), predicted,
+                   details={"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push, "speed": speed})
+
+
+_EDGE_NAMES = {-1: "e_minus", 1: "e_plus"}
 
 
 def closed_form_command(problem: Problem, *, pose: Pose | None = None,

@@ -42,7 +42,7 @@ class SolverInfo:
         return dict(self.__dict__)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Command:
     """A commanded velocity and what it is meant to and predicted to do.
 
