@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import weakref
 from dataclasses import dataclass, field
 from functools import cache
@@ -859,7 +860,7 @@ class ForwardModel:
         Bl = self._Bl
         d = (v - v_o).tolist()
         r = reaction.tolist()
-        return math.sqrt(sum((Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] - r[i]) ** 2 for i in range(3)))
+        return math.sqrt(sum((Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] + r[i]) ** 2 for i in range(3)))
 
     def _solution_row(self, y: Array, s: float, v: Array) -> Solution:
         """A :class:`Solution` from a regular assignment's output row (unique forces)."""
@@ -938,7 +939,18 @@ def forward_model(state: ContactState, *, tol: float = 1e-9) -> ForwardModel:
     return model
 
 
-def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9) -> Prediction:
+#: Implementation :func:`predict` uses when ``method`` is not given: ``"auto"`` (the fast path of
+#: :mod:`synth.forward_fast` for ``K <= 2`` contacts, falling back to the reference
+#: :class:`ForwardModel` for degenerate or borderline cases) or ``"reference"`` (always the
+#: :class:`ForwardModel`). Set from the environment variable ``SYNTH_FORWARD`` at import.
+DEFAULT_METHOD: str = os.environ.get("SYNTH_FORWARD", "auto")
+
+METHODS: tuple[str, ...] = ("auto", "reference")
+
+_fast: list[Any] = []  # synth.forward_fast.predict_fast, imported on first use (it imports this module)
+
+
+def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | None = None) -> Prediction:
     """Every quasi-static motion of the object under damping control for command ``v_c``.
 
     Solves ``B (v_c - v_o) + sum_k (lam_n_k n'_k + lam_t_k v_f_k) = 0`` with exact Coulomb friction
@@ -954,6 +966,12 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9) -> Prediction:
     tol : float
         Relative tolerance (default ``1e-9``) of the sign and equality tests, applied to the
         problem scaled to ``|v_c| = 1`` and ``max(diag B) = 1``.
+    method : {"auto", "reference"}, optional
+        ``"auto"``: for ``K <= 2`` contacts, :func:`synth.forward_fast.predict_fast` (plain-float
+        enumeration for one command, no per-state preparation; the same result), which hands
+        degenerate and borderline cases to the reference; ``"reference"``: always the prepared
+        :class:`ForwardModel` (cached for the last state). Default :data:`DEFAULT_METHOD`
+        (``"auto"``, or the environment variable ``SYNTH_FORWARD``).
 
     Returns
     -------
@@ -963,8 +981,9 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9) -> Prediction:
     Raises
     ------
     InputError
-        ``v_c`` is not three finite numbers, ``tol`` is not in ``(0, 1)``, or the state is
-        invalid (more than four contacts, damping not SPD, non-finite data).
+        ``v_c`` is not three finite numbers, ``tol`` is not in ``(0, 1)``, the state is
+        invalid (more than four contacts, damping not SPD, non-finite data), or ``method`` is
+        not one of :data:`METHODS`.
 
     Examples
     --------
@@ -974,4 +993,17 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9) -> Prediction:
     >>> predict(st, [1.0, -0.5, 0.0]).status  # doctest: +SKIP
     'unique'
     """
+    m = DEFAULT_METHOD if method is None else method
+    if m == "auto":
+        if len(state.contacts) <= 2:
+            if not _fast:
+                from .forward_fast import predict_fast
+
+                _fast.append(predict_fast)
+            pred = _fast[0](state, v_c, tol=tol)
+            if pred is not None:
+                return pred
+    elif m != "reference":
+        src = "method" if method is not None else "SYNTH_FORWARD"
+        raise InputError(f"{src} must be one of {', '.join(METHODS)}, got {m!r}")
     return forward_model(state, tol=tol).predict(v_c)

@@ -275,13 +275,14 @@ def test_scaling_the_command_scales_every_solution() -> None:
 
 
 def test_prepared_model_and_cached_predict_agree() -> None:
-    """ForwardModel(state).predict equals predict(state, ...), called repeatedly and alternately."""
+    """ForwardModel(state).predict equals predict(state, ..., method="reference") (its one-state cache),
+    called repeatedly and alternately."""
     rng = np.random.default_rng(5)
     states = [random_state(rng, 2) for _ in range(3)]
     for i in range(12):
         st = states[i % 3]
         v = rng.normal(size=3)
-        a, b = predict(st, v), ForwardModel(st).predict(v)
+        a, b = predict(st, v, method="reference"), ForwardModel(st).predict(v)
         assert a.to_dict() == b.to_dict()
 
 
