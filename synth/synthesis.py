@@ -224,6 +224,9 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
                           force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
                           predict: bool = True, require_unique: bool = True) -> Command:
     """QP command at a prepared contact state (see :func:`synthesize`)."""
+    if maximize_margin is None and (len(state.contacts) != 2 or (uncertainty is not None and
+                                                                  len(vertex_scenarios(uncertainty, 2)) > 1)):
+        maximize_margin = False  # the plain QP (robust two-contact problems maximize the margin anyway)
     if maximize_margin is None:
         cmd = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
                                     solver=solver, maximize_margin=False, force_weight=force_weight,
