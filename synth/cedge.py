@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from . import vec3
 from .contact import ContactGeometry, face_line
 from .errors import IllPosedError
 from .problem import ContactSpec, Problem
+from .vec3 import Vec3
 
 Array = NDArray[np.float64]
 
@@ -78,17 +80,21 @@ def c_edge_tangent(gi: ContactGeometry, gj: ContactGeometry, toward: Array, *,
         If the C-face normals are parallel (degenerate C-edge) or ``toward`` is orthogonal to
         the tangent (the goal gives no sense of motion along the C-edge).
     """
-    a, b = gi.n_prime, gj.n_prime
-    t = np.cross(a, b)
-    nt = float(np.linalg.norm(t))
-    if nt <= rel_tol * float(np.linalg.norm(a) * np.linalg.norm(b)):
+    w = (float(toward[0]), float(toward[1]), float(toward[2]))
+    return np.array(c_edge_direction(gi.scalars.n_prime, gj.scalars.n_prime, w, rel_tol=rel_tol))
+
+
+def c_edge_direction(a: Vec3, b: Vec3, toward: Vec3, *, rel_tol: float = 1e-9) -> Vec3:
+    """:func:`c_edge_tangent` on plain-float normals ``a = n'_i``, ``b = n'_j`` (the hot path)."""
+    t = vec3.cross(a, b)
+    nt = vec3.norm(t)
+    if nt <= rel_tol * vec3.norm(a) * vec3.norm(b):
         raise IllPosedError(
-            f"degenerate C-edge: the C-face normals n'_i = {np.round(a, 6).tolist()} and "
-            f"n'_j = {np.round(b, 6).tolist()} are parallel, so the two contacts do not define a curve")
-    t = t / nt
-    d = float(t @ toward)
-    if abs(d) <= rel_tol * max(1.0, float(np.linalg.norm(toward))):
+            f"degenerate C-edge: the C-face normals n'_i = {[round(x, 6) for x in a]} and "
+            f"n'_j = {[round(x, 6) for x in b]} are parallel, so the two contacts do not define a curve")
+    d = vec3.dot(t, toward) / nt
+    if abs(d) <= rel_tol * max(1.0, vec3.norm(toward)):
         raise IllPosedError(
             "the goal direction p2 - p1 is orthogonal to the C-edge tangent: no sense of motion "
             "along the C-edge moves toward the goal")
-    return t if d > 0 else -t
+    return vec3.scale((1.0 if d > 0 else -1.0) / nt, t)

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import STICK_REL_TOL, Command, desired_velocity_t
+from .command import Command, desired_velocity_t, mode_of_slip
 from .errors import IllPosedError
 from .problem import ContactSpec, Pose, Problem
 from .state import ContactState, contact_state
@@ -59,9 +59,7 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     for k, geo in enumerate(contacts):
         g = geo.scalars
         npr, vf = g.n_prime, g.v_f
-        slip = vec3.dot(vf, v_t)
-        modes.append("stick" if abs(slip) <= STICK_REL_TOL * vtn * vec3.norm(vf) else
-                     ("slide+" if slip > 0 else "slide-"))
+        modes.append(mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf)))
         # t_p is a positive multiple of n' x t_r
         sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
         base = vec3.scale(1.0 / vec3.norm(npr), npr) if paper_literal else npr

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
+from .cedge import c_edge_direction
 from .contact import ContactGeometry
 from .errors import IllPosedError
 from .vec3 import Vec3
@@ -111,18 +112,8 @@ def desired_velocity_t(contacts: tuple[ContactGeometry, ...], p1: Vec3, p2: Vec3
                                 "sliding (alpha_r t_r + alpha_s t_s = 0): it lies off the C-face's tangent plane")
         return vec3.scale(speed / nw, w)
     if len(contacts) == 2:
-        a, b = contacts[0].scalars.n_prime, contacts[1].scalars.n_prime
-        t = vec3.cross(a, b)
-        nt = vec3.norm(t)
-        if nt <= 1e-9 * vec3.norm(a) * vec3.norm(b):
-            raise IllPosedError(
-                f"degenerate C-edge: the C-face normals n'_i = {[round(x, 6) for x in a]} and "
-                f"n'_j = {[round(x, 6) for x in b]} are parallel, so the two contacts do not define a curve")
-        sense = vec3.dot(t, d)
-        if abs(sense) <= 1e-9 * nt * max(1.0, dist):
-            raise IllPosedError("the goal direction p2 - p1 is orthogonal to the C-edge tangent: no sense of "
-                                "motion along the C-edge moves toward the goal")
-        return vec3.scale((speed if sense > 0 else -speed) / nt, t)
+        t = c_edge_direction(contacts[0].scalars.n_prime, contacts[1].scalars.n_prime, d)
+        return vec3.scale(speed, t)
     raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(contacts)}")
 
 
@@ -163,15 +154,15 @@ def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array | Vec3) -> t
     """Each contact's mode under the desired motion: the sign of its sliding speed ``v_f . v_t``."""
     vt = (float(v_t[0]), float(v_t[1]), float(v_t[2]))
     scale = vec3.norm(vt)
-    out = []
-    for g in contacts:
-        vf = g.scalars.v_f
-        s = vec3.dot(vf, vt)
-        if abs(s) <= STICK_REL_TOL * scale * vec3.norm(vf):
-            out.append("stick")
-        else:
-            out.append("slide+" if s > 0 else "slide-")
-    return tuple(out)
+    return tuple(mode_of_slip(vec3.dot(g.scalars.v_f, vt), scale, vec3.norm(g.scalars.v_f)) for g in contacts)
+
+
+def mode_of_slip(slip: float, vt_norm: float, vf_norm: float) -> str:
+    """``"stick"`` when the sliding speed ``slip = v_f . v_t`` is below ``STICK_REL_TOL |v_t| |v_f|``,
+    else ``"slide+"`` or ``"slide-"`` by its sign."""
+    if abs(slip) <= STICK_REL_TOL * vt_norm * vf_norm:
+        return "stick"
+    return "slide+" if slip > 0 else "slide-"
 
 
 def sliding_sense(mode: str) -> int:
