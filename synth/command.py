@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,9 +26,8 @@ Array = NDArray[np.float64]
 STICK_REL_TOL = 1e-9
 
 
-@dataclass(frozen=True)
-class SolverInfo:
-    """How a QP was solved: backend, status, residuals and wall time [s]."""
+class SolverInfo(NamedTuple):
+    """How a QP was solved: backend, status, KKT residuals and wall time [s]."""
 
     name: str
     status: str
@@ -40,7 +39,7 @@ class SolverInfo:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
-        return dict(self.__dict__)
+        return self._asdict()
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,6 +164,10 @@ def mode_of_slip(slip: float, vt_norm: float, vf_norm: float) -> str:
     return "slide+" if slip > 0 else "slide-"
 
 
+#: Sliding sense per mode name: +1 for ``slide+``, -1 for ``slide-``, 0 for ``stick``.
+SLIDING_SENSE = {"slide+": 1, "slide-": -1, "stick": 0}
+
+
 def sliding_sense(mode: str) -> int:
     """+1 for ``slide+``, -1 for ``slide-``, 0 for ``stick``."""
-    return {"slide+": 1, "slide-": -1, "stick": 0}[mode]
+    return SLIDING_SENSE[mode]

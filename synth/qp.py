@@ -22,16 +22,19 @@ which leaves no friction margin.)
 
 from __future__ import annotations
 
+import math
+import operator
 import time
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import SolverInfo, sliding_sense
+from .command import SLIDING_SENSE, SolverInfo, sliding_sense
 from .errors import SolverError
 from .state import ContactState
 
@@ -41,9 +44,9 @@ Array = NDArray[np.float64]
 DEFAULT_SOLVER = "daqp"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Column:
-    """One force variable: scenario ``s``, contact ``k``, ``kind`` ``"n"`` or ``"t"``."""
+    """One force variable: scenario ``s``, contact ``k``, ``kind`` ``"n"`` or ``"t"``, at ``x[index]``."""
 
     s: int
     k: int
@@ -65,6 +68,8 @@ class CommandQP:
         ``v_o^s = V_s x`` for every scenario.
     targets : array
         ``lam*`` per contact force of one scenario.
+    command_map : array (3, n) or None
+        ``v_c = command_map @ x``; None when ``v_c`` is ``x[:3]`` (see :meth:`command`).
     """
 
     P: Array
@@ -77,11 +82,35 @@ class CommandQP:
     velocity_maps: list[Array]
     targets: Array
     extras: dict[str, Any] = field(default_factory=dict)
+    command_map: Array | None = None
 
     @property
     def n(self) -> int:
         """Number of variables."""
         return int(self.P.shape[0])
+
+    def command(self, x: Array) -> Array:
+        """The command ``v_c`` [length/s], shape (3,), at the solution ``x``."""
+        return x[:3] if self.command_map is None else self.command_map @ x
+
+    @cached_property
+    def stacked(self) -> tuple[Array, Array, Array, NDArray[np.intc]]:
+        """The daqp form ``bl <= C x <= bu``: ``C = [G; A]``, ``bu = [h; b]``, ``bl = [-1e30; b]`` and
+        ``sense`` (0 for inequality rows, 5 for equality rows)."""
+        mi, me = self.G.shape[0], self.A.shape[0]
+        C = np.empty((mi + me, self.n))
+        C[:mi] = self.G
+        C[mi:] = self.A
+        bu = np.concatenate((self.h, self.b))
+        bl = np.concatenate((np.full(mi, -1e30), self.b))
+        sense = np.zeros(mi + me, dtype=np.intc)
+        sense[mi:] = 5
+        return C, bu, bl, sense
+
+    @cached_property
+    def scale(self) -> float:
+        """``max(|q|_inf, |h|_inf)``: the size the KKT residuals are judged against."""
+        return max(float(abs(self.q).max()), float(abs(self.h).max()) if self.h.size else 0.0)
 
 
 def reaction_columns(state: ContactState, modes: tuple[str, ...]) -> tuple[Array, list[tuple[int, str]]]:
@@ -90,7 +119,7 @@ def reaction_columns(state: ContactState, modes: tuple[str, ...]) -> tuple[Array
     Sliding contact ``k`` with sense ``sigma``: one column ``n'_k - sigma mu_k v_f_k``.
     Sticking contact: columns ``n'_k`` and ``v_f_k``.
     """
-    cols, meta = _reaction_cols(state, modes)
+    cols, meta = reaction_columns_t(state, modes)
     return np.array(cols).T, meta
 
 
@@ -103,26 +132,26 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     contacts is ``lam*_k = s beta_k / (|d_k| |sum_j beta_j d_hat_j|)``; tangential forces of
     sticking contacts get target 0.
     """
-    ds = []
-    for geo, m in zip(state.contacts, modes, strict=True):
-        g = geo.scalars
-        s = -sliding_sense(m) * g.mu
-        npr, vf = g.n_prime, g.v_f
-        ds.append((npr[0] + s * vf[0], npr[1] + s * vf[1], npr[2] + s * vf[2]))
+    cols, meta = reaction_columns_t(state, modes)
+    return np.array(force_targets_t(state, cols, meta, push, beta))
+
+
+def force_targets_t(state: ContactState, cols: list[tuple[float, float, float]], meta: list[tuple[int, str]],
+                    push: float, beta: tuple[float, ...]) -> list[float]:
+    """:func:`force_targets` from the reaction columns (the normal columns are the ``d_k``)."""
+    ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]
     dn = [vec3.norm(d) for d in ds]
-    w = (0.0, 0.0, 0.0)
+    w0 = w1 = w2 = 0.0
     for k, d in enumerate(ds):
-        w = vec3.axpy(beta[k] / dn[k], d, w)
-    nw = vec3.norm(w)
-    Wm = state.W.tolist()
-    Ww = (vec3.dot(Wm[0], w), vec3.dot(Wm[1], w), vec3.dot(Wm[2], w))
-    s = push * nw / vec3.norm(Ww)
-    out = []
-    for k, m in enumerate(modes):
-        out.append(s * beta[k] / (dn[k] * nw))
-        if sliding_sense(m) == 0:
-            out.append(0.0)
-    return np.array(out)
+        a = beta[k] / dn[k]
+        w0 += a * d[0]
+        w1 += a * d[1]
+        w2 += a * d[2]
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
+    s = push * nw / math.hypot(W00 * w0 + W01 * w1 + W02 * w2, W10 * w0 + W11 * w1 + W12 * w2,
+                               W20 * w0 + W21 * w1 + W22 * w2)
+    return [s * beta[k] / (dn[k] * nw) if kind == "n" else 0.0 for k, kind in meta]
 
 
 def build_command_qp(states: list[ContactState], modes: tuple[str, ...], v_t: Array, targets: Array, *,
@@ -218,73 +247,108 @@ def build_command_qp(states: list[ContactState], modes: tuple[str, ...], v_t: Ar
 
 def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, targets: Array, *, push: float,
                      force_weight: float = 0.1) -> CommandQP:
-    """The single-scenario QP of :func:`build_command_qp` (no margins), built with plain floats.
+    """The single-scenario QP of :func:`build_command_qp` (no margins), posed in ``y = (v_o, lam)``.
 
-    Same matrices as ``build_command_qp([state], ...)`` (tested), at control rate: the nominal
-    command path calls this once per step.
+    With one scenario the predicted motion ``v_o = v_c + W G lam`` (``W = B^-1``, ``G`` the reaction
+    columns) is as good a variable as ``v_c``: the map ``x = (v_c, lam) = T y``,
+    ``T = [[I, -W G], [0, I]]``, is invertible, so this is the same QP in other coordinates, with the
+    same optimum (``tests/test_qp.py``). In them the objective is diagonal,
+    ``|v_o - v_t|^2 + sum_j c_j (lam_j - lam*_j)^2``, the constraints involve ``v_o`` or ``lam``
+    alone, and ``B`` only enters the command ``v_c = command_map @ y = v_o - W G lam``: a build of a
+    few lists at control rate.
     """
-    Wm = state.W.tolist()
-    cols, meta = _reaction_cols(state, modes)
+    cols, meta = reaction_columns_t(state, modes)
+    return build_nominal_qp_t(state, modes, cols, meta, (float(v_t[0]), float(v_t[1]), float(v_t[2])), targets,
+                       push, force_weight)
+
+
+def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], cols: list[tuple[float, float, float]],
+                       meta: list[tuple[int, str]], vt: tuple[float, float, float], targets: Array, push: float,
+                       force_weight: float) -> CommandQP:
+    """:func:`build_nominal_qp` from :func:`reaction_columns_t` and a plain-float ``v_t`` (the hot path)."""
+    tg = targets.tolist()
+    tmax = max(max(tg), -min(tg))
+    ws = push * push * force_weight
+    cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
     m = len(cols)
     n = 3 + m
-    # V = [I | W G]: v_o = V x
-    WG = [tuple(Wm[i][0] * c[0] + Wm[i][1] * c[1] + Wm[i][2] * c[2] for i in range(3)) for c in cols]
-    Vcols: list[tuple[float, ...]] = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)] + WG
-    vt = (float(v_t[0]), float(v_t[1]), float(v_t[2]))
-    tg = [float(t) for t in targets]
-    tmax = max(abs(t) for t in tg)
-    P = [[0.0] * n for _ in range(n)]
-    q = [0.0] * n
-    for i in range(n):
-        a = Vcols[i]
-        q[i] = -2.0 * (a[0] * vt[0] + a[1] * vt[1] + a[2] * vt[2])
-        for j in range(i, n):
-            b = Vcols[j]
-            P[i][j] = P[j][i] = 2.0 * (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-    for j in range(m):
-        ts = abs(tg[j]) if tg[j] != 0 else tmax
-        c = force_weight * push * push / (ts * ts)
-        P[3 + j][3 + j] += 2.0 * c
-        q[3 + j] -= 2.0 * c * tg[j]
+    ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
+    zeros = [0.0] * m
     A_rows: list[list[float]] = []
     G_rows: list[list[float]] = []
-    h: list[float] = []
+    contacts = state.contacts
     for j, (k, kind) in enumerate(meta):
-        g = state.contacts[k].scalars
+        g = contacts[k].scalars
         if kind == "n":
-            a = g.n_prime
-            A_rows.append([a[0] * v[0] + a[1] * v[1] + a[2] * v[2] for v in Vcols])
+            A_rows.append([g.nx, g.ny, g.nq / g.rho] + zeros)
             row = [0.0] * n
             row[3 + j] = -1.0
             G_rows.append(row)
-            h.append(0.0)
-            sig = sliding_sense(modes[k])
+            sig = SLIDING_SENSE[modes[k]]
             if sig != 0:
-                f = g.v_f
-                G_rows.append([-sig * (f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) for v in Vcols])
-                h.append(0.0)
+                G_rows.append([-sig * g.ny, sig * g.nx, -sig * g.vq / g.rho] + zeros)
         else:
-            f = g.v_f
-            A_rows.append([f[0] * v[0] + f[1] * v[1] + f[2] * v[2] for v in Vcols])
+            A_rows.append([g.ny, -g.nx, g.vq / g.rho] + zeros)
             for sgn in (1.0, -1.0):
                 row = [0.0] * n
                 row[3 + j] = sgn
                 row[3 + j - 1] = -g.mu
                 G_rows.append(row)
-                h.append(0.0)
-    columns = [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)]
-    V = np.array(Vcols).T
-    return CommandQP(np.array(P), np.array(q), np.array(G_rows), np.array(h), np.array(A_rows),
-                     np.zeros(len(A_rows)), columns, [V], targets)
+    mi, me = len(G_rows), len(A_rows)
+    rows = G_rows + A_rows
+    C = np.array(rows)
+    R = mi + me
+    bu = np.zeros(R)
+    P = np.zeros((n, n))
+    P.flat[::n + 1] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
+    T = np.array([[1.0, 0.0, 0.0] + [-(W00 * c[0] + W01 * c[1] + W02 * c[2]) for c in cols],
+                  [0.0, 1.0, 0.0] + [-(W10 * c[0] + W11 * c[1] + W12 * c[2]) for c in cols],
+                  [0.0, 0.0, 1.0] + [-(W20 * c[0] + W21 * c[1] + W22 * c[2]) for c in cols]])
+    q = np.array(ql)
+    qp = CommandQP(P, q, C[:mi], bu[:mi], C[mi:], bu[mi:],
+                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)], [_selector(n)], targets,
+                   command_map=T)
+    # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
+    bl, sense = _bounds_and_sense(mi, me)
+    qp.__dict__["stacked"] = (C, bu, bl, sense)
+    qp.__dict__["scale"] = max(max(ql), -min(ql))
+    return qp
 
 
-def _reaction_cols(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
-                                                                        list[tuple[int, str]]]:
+_SELECTORS: dict[int, Array] = {}
+
+
+def _selector(n: int) -> Array:
+    """``[I_3 | 0]``, shape ``(3, n)``: ``v_o = x[:3]`` (shared per size; read, never written)."""
+    V = _SELECTORS.get(n)
+    if V is None:
+        V = _SELECTORS[n] = np.eye(3, n)
+    return V
+
+
+_SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}
+
+
+def _bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
+    """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows with b = 0) and
+    row types, shared per shape (daqp does not write them; tests/test_qp.py)."""
+    got = _SENSES.get((mi, me))
+    if got is None:
+        bl = np.array([-1e30] * mi + [0.0] * me)
+        sense = np.array([0] * mi + [5] * me, dtype=np.intc)
+        got = _SENSES[(mi, me)] = (bl, sense)
+    return got
+
+
+def reaction_columns_t(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
+                                                                           list[tuple[int, str]]]:
+    """:func:`reaction_columns` as plain-float 3-tuples."""
     cols: list[tuple[float, float, float]] = []
     meta: list[tuple[int, str]] = []
     for k, (geo, mo) in enumerate(zip(state.contacts, modes, strict=True)):
         g = geo.scalars
-        sig = sliding_sense(mo)
+        sig = SLIDING_SENSE[mo]
         npr, vf = g.n_prime, g.v_f
         if sig == 0:
             cols += [npr, vf]
@@ -304,18 +368,67 @@ def solver_options(name: str) -> dict[str, Any]:
 
 
 def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> tuple[Array | None, SolverInfo]:
-    """Solve ``qp`` with a qpsolvers backend and check the answer.
+    """Solve ``qp`` and check the answer against its KKT conditions.
+
+    The default backend, daqp, is called directly on the stacked form ``[G; A] x`` (inequalities,
+    then equalities, as qpsolvers stacks them); every other backend goes through
+    ``qpsolvers.solve_problem``. The direct call saves qpsolvers' per-call checks (about 10 us,
+    a third of a nominal command's budget) and keeps daqp's exit flag, so that a cycling or
+    iteration-limited solve is reported as such instead of as an infeasible QP.
 
     Returns ``(x, info)``; ``x`` is ``None`` when the backend reports the QP infeasible.
 
     Raises
     ------
     SolverError
-        Unknown or uninstalled backend, or a solution whose residuals exceed ``tol`` (scaled).
+        Unknown or uninstalled backend, a backend failure other than infeasibility, or a solution
+        whose residuals exceed ``tol`` (scaled).
     """
+    name = DEFAULT_SOLVER if solver is None else solver
+    t0 = time.perf_counter()
+    if name == "daqp":
+        x, lam, iters = _solve_daqp(qp)
+    else:
+        x, lam, iters = _solve_qpsolvers(qp, name)
+    dt = time.perf_counter() - t0
+    if x is None:
+        return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
+    pr, dr, gap = kkt_residuals(qp, x, lam)
+    xl = x.tolist()
+    scale = max(1.0, qp.scale, max(xl), -min(xl))
+    info = SolverInfo(name, "optimal", pr, dr, gap, dt, iters)
+    if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
+        raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
+                          f"duality gap {gap:.3g} (tolerance {tol:g} x {scale:.3g})", qp)
+    return x, info
+
+
+#: daqp's exit flags below zero (daqp's ``api.h``); -1 (infeasible) is an answer, the others are failures.
+_DAQP_FAILURES = {-2: "the active-set method cycled", -3: "the QP is unbounded below",
+                  -4: "the iteration limit was reached", -5: "the Hessian is not positive definite",
+                  -6: "the equality constraints over-determine the problem", -7: "the time limit was reached",
+                  -8: "the problem type is not supported"}
+
+
+def _solve_daqp(qp: CommandQP) -> tuple[Array | None, Array | None, int | None]:
+    import daqp
+
+    C, bu, bl, sense = qp.stacked
+    asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
+    try:
+        x, _, flag, out = daqp.solve(asc(qp.P), asc(qp.q), C, bu, bl, sense)
+    except Exception as exc:  # backend errors become synth's own
+        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", qp) from exc
+    if flag > 0:
+        return x, out["lam"], out["iterations"]
+    if flag == -1:
+        return None, None, out["iterations"]
+    raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", qp)
+
+
+def _solve_qpsolvers(qp: CommandQP, name: str) -> tuple[Array | None, Array | None, int | None]:
     import qpsolvers
 
-    name = DEFAULT_SOLVER if solver is None else solver
     if name not in qpsolvers.available_solvers:
         raise SolverError(name, f"not available; installed QP backends: {', '.join(qpsolvers.available_solvers)} "
                           f"(install another with pip, e.g. `pip install qpsolvers[{name}]`)")
@@ -326,48 +439,40 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
         P, G, A = sparse.csc_matrix(P), sparse.csc_matrix(G), sparse.csc_matrix(A)
     prob = qpsolvers.Problem(P, qp.q, G if qp.G.size else None, qp.h if qp.G.size else None,
                              A if qp.A.size else None, qp.b if qp.A.size else None)
-    t0 = time.perf_counter()
     try:
-        if name == "daqp":
-            sol = qpsolvers.solve_problem(prob, solver=name)
-        else:
-            with warnings.catch_warnings():
-                # backends' own deprecation notices are not the user's concern
-                warnings.simplefilter("ignore", DeprecationWarning)
-                warnings.simplefilter("ignore", PendingDeprecationWarning)
-                sol = qpsolvers.solve_problem(prob, solver=name, **solver_options(name))
+        with warnings.catch_warnings():
+            # backends' own deprecation notices are not the user's concern, and their status warnings
+            # ("OSQP exited with status 'primal infeasible'") are reported through the returned status
+            warnings.simplefilter("ignore", DeprecationWarning)
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
+            warnings.filterwarnings("ignore", message=".*exited with status", category=UserWarning)
+            sol = qpsolvers.solve_problem(prob, solver=name, **solver_options(name))
     except Exception as exc:  # backend errors become synth's own
         raise SolverError(name, f"raised {type(exc).__name__}: {exc}", qp) from exc
-    dt = time.perf_counter() - t0
     if not sol.found or sol.x is None:
-        info = SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt)
-        return None, info
-    x = np.asarray(sol.x, dtype=float)
-    pr, dr, gap = kkt_residuals(qp, x, sol.z, sol.y)
-    scale = max(1.0, float(abs(qp.q).max()), float(abs(x).max()), float(abs(qp.h).max()) if qp.h.size else 0.0)
-    info = SolverInfo(name, "optimal", pr, dr, gap, dt)
-    if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
-        raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
-                          f"duality gap {gap:.3g} (tolerance {tol:g} x {scale:.3g})", qp, sol)
-    return x, info
+        return None, None, None
+    if sol.z is None and sol.y is None:
+        return np.asarray(sol.x, dtype=float), None, None
+    mi, me = qp.G.shape[0], qp.A.shape[0]
+    lam = np.concatenate((np.zeros(mi) if sol.z is None else sol.z, np.zeros(me) if sol.y is None else sol.y))
+    return np.asarray(sol.x, dtype=float), lam, None
 
 
-def kkt_residuals(qp: CommandQP, x: Array, z: Array | None, y: Array | None) -> tuple[float, float, float]:
-    """Primal residual ``max(Gx - h, |Ax - b|)``, dual residual ``|Px + q + G'z + A'y|_inf`` and duality
-    gap ``x'Px + q'x + h'z + b'y`` (0 for an exact KKT point)."""
-    Px = qp.P @ x
-    pr = 0.0
-    grad = Px + qp.q
-    gap = float(x @ Px + qp.q @ x)
-    if qp.G.size:
-        pr = max(pr, float((qp.G @ x - qp.h).max()))
-        if z is not None:
-            grad = grad + qp.G.T @ z
-            gap += float(qp.h @ z)
-    if qp.A.size:
-        pr = max(pr, float(abs(qp.A @ x - qp.b).max()))
-        if y is not None:
-            grad = grad + qp.A.T @ y
-            gap += float(qp.b @ y)
-    dr = float(abs(grad).max()) if (z is not None or y is not None) else 0.0
-    return max(pr, 0.0), dr, gap if (z is not None or y is not None) else 0.0
+def kkt_residuals(qp: CommandQP, x: Array, lam: Array | None) -> tuple[float, float, float]:
+    """KKT residuals of ``x`` with multipliers ``lam`` (for the rows of ``[G; A]``, see ``CommandQP.stacked``).
+
+    Returns the primal residual ``max(0, Gx - h, |Ax - b|)``, the dual residual
+    ``|Px + q + C' lam|_inf`` and the duality gap ``x'Px + q'x + bu' lam``, computed as
+    ``x . g - (Cx - bu) . lam`` with ``g = Px + q + C' lam`` (0 for an exact KKT point). Without
+    multipliers only the primal residual is computed.
+    """
+    C, bu, _, _ = qp.stacked
+    mi = qp.G.shape[0]
+    ra = C @ x - bu
+    r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
+    pr = max([0.0] + r[:mi] + [abs(v) for v in r[mi:]])
+    if lam is None:
+        return pr, 0.0, 0.0
+    g = qp.P @ x + qp.q + lam @ C
+    gl = g.tolist()
+    return pr, max(max(gl), -min(gl)), sum(map(operator.mul, x.tolist(), gl)) - sum(map(operator.mul, r, lam.tolist()))

@@ -18,10 +18,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import Command, SolverInfo, desired_modes, desired_velocity_t, sliding_sense
+from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t, sliding_sense
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import CommandQP, build_command_qp, build_nominal_qp, force_targets, reaction_columns, solve_qp
+from .qp import (
+    CommandQP,
+    build_command_qp,
+    build_nominal_qp_t,
+    force_targets,
+    force_targets_t,
+    reaction_columns,
+    reaction_columns_t,
+    solve_qp,
+)
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
@@ -132,18 +141,20 @@ class _Setup:
     qp: CommandQP
 
 
-def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
-           uncertainty: Uncertainty | None, force_weight: float, force_margin: float, slide_margin: float,
-           tol: float) -> _Setup:
-    K = len(state.contacts)
+def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[tuple[float, float, float],
+                                                                                tuple[str, ...]]:
+    """Desired motion ``v_t`` (Props. 5 and 7) and modes, checked well-posed for the QP.
+
+    Raises IllPosedError when a sliding contact's cone edge ``d = n' - sigma mu v_f`` does not press
+    it: ``n'^T B^-1 d <= 0``.
+    """
     pose = state.pose
     v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi),
                               (float(p2[0]), float(p2[1]), float(p2[2])), speed, tol=tol)
-    v_t = np.array(v_tt)
     modes = desired_modes(state.contacts, v_tt)
     W = state.W.tolist()
     for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
-        sig = sliding_sense(m)
+        sig = SLIDING_SENSE[m]
         if sig != 0:
             g = geo.scalars
             npr = g.n_prime
@@ -152,6 +163,41 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
             if vec3.dot(npr, Wd) <= 0:
                 raise IllPosedError(f"contact {k}: sliding {m} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
                                     "pushing along the cone edge does not press the contact")
+    return v_tt, modes
+
+
+def _forward_predict(state: ContactState, v_c: Array) -> Any:
+    from .forward import predict
+
+    return predict(state, v_c)
+
+
+def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
+                     force_weight: float, tol: float, solver: str | None, predict: bool) -> Command:
+    """The plain single-scenario QP command (the control-rate path): one build, one solve."""
+    v_tt, modes = _desired(state, p2, speed, tol)
+    K = len(modes)
+    cols, meta = reaction_columns_t(state, modes)
+    targets = np.array(force_targets_t(state, cols, meta, push, tuple(beta[:K]) if K == 2 else (1.0,) * K))
+    qp = build_nominal_qp_t(state, modes, cols, meta, v_tt, targets, push, force_weight)
+    x, info = solve_qp(qp, solver)
+    if x is None:
+        raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
+    v_c = qp.command(x)
+    v_t = np.array(v_tt)
+    details: dict[str, Any] = {"scenarios": 1, "targets": targets.tolist(), "f_min": [0.0] * K,
+                               "s_min": [0.0] * K, "robust": False, "normal_force_margin": None,
+                               "lam": [x[3:].tolist()]}
+    predicted = _forward_predict(state, v_c) if predict else None
+    return Command("qp", v_c, v_t, v_c - v_t, modes, predicted, info, details)
+
+
+def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
+           uncertainty: Uncertainty | None, force_weight: float, force_margin: float, slide_margin: float,
+           tol: float) -> _Setup:
+    K = len(state.contacts)
+    v_tt, modes = _desired(state, p2, speed, tol)
+    v_t = np.array(v_tt)
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
     targets = force_targets(state, modes, push, bet)
     scen = vertex_scenarios(uncertainty, K)
@@ -163,11 +209,8 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
         s_min = np.array([slide_margin * abs(vec3.dot(g.scalars.v_f, v_tt)) for g in state.contacts])
     else:
         f_min = s_min = np.zeros(K)
-    if robust:
-        qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,
-                              s_min=s_min)
-    else:
-        qp = build_nominal_qp(state, modes, v_t, targets, push=push, force_weight=force_weight)
+    qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,
+                          s_min=s_min)
     return _Setup(state, v_t, modes, targets, scen, states, f_min, s_min, qp)
 
 
@@ -246,12 +289,12 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
             return cmd if predict else replace(cmd, predicted=None)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
-    from .forward import predict as forward_predict
-
-    su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
     K = len(state.contacts)
-    robust = len(su.scenarios) > 1
+    robust = uncertainty is not None and len(vertex_scenarios(uncertainty, K)) > 1
     use_margin = maximize_margin or (robust and K == 2)
+    if not robust and not use_margin:
+        return _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, predict)
+    su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
     details: dict[str, Any] = {"scenarios": len(su.scenarios), "targets": su.targets.tolist(),
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
     extra_G = np.zeros((0, 3))
@@ -278,7 +321,7 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
         bad = []
         cuts = []
         for sc, st in zip(su.scenarios, su.states, strict=True):
-            pred = forward_predict(st, v_c)
+            pred = _forward_predict(st, v_c)
             if pred.status == "unique" and tuple(pred.solutions[0].modes) == su.modes:
                 continue
             bad.append((sc, [list(s.modes) for s in pred.solutions]))
@@ -312,7 +355,7 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
     v_c = x[:3]
     details["lam"] = [[float(x[c.index]) for c in su.qp.columns if c.s == s] for s in range(len(su.states))]
-    predicted = forward_predict(state, v_c) if predict else None
+    predicted = _forward_predict(state, v_c) if predict else None
     cmd = Command("qp", v_c, su.v_t, v_c - su.v_t, su.modes, predicted, info, details)
     if check:
         details["ambiguous_scenarios"] = len(bad)
