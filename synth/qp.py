@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from . import vec3
 from .command import SLIDING_SENSE, SolverInfo, sliding_sense
-from .errors import SolverError
+from .errors import IllPosedError, SolverError
 from .state import ContactState
 
 Array = NDArray[np.float64]
@@ -257,26 +257,65 @@ def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, ta
     alone, and ``B`` only enters the command ``v_c = command_map @ y = v_o - W G lam``: a build of a
     few lists at control rate.
     """
-    cols, meta = reaction_columns_t(state, modes)
-    return build_nominal_qp_t(state, modes, cols, meta, (float(v_t[0]), float(v_t[1]), float(v_t[2])), targets,
-                       push, force_weight)
+    return build_nominal_qp_t(state, modes, (float(v_t[0]), float(v_t[1]), float(v_t[2])), push=push,
+                              force_weight=force_weight, targets=targets.tolist())
 
 
-def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], cols: list[tuple[float, float, float]],
-                       meta: list[tuple[int, str]], vt: tuple[float, float, float], targets: Array, push: float,
-                       force_weight: float) -> CommandQP:
-    """:func:`build_nominal_qp` from :func:`reaction_columns_t` and a plain-float ``v_t`` (the hot path)."""
-    tg = targets.tolist()
+def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
+                       force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
+                       targets: list[float] | None = None) -> CommandQP:
+    """:func:`build_nominal_qp` on plain floats (the control-rate path), one pass over the contacts.
+
+    Without ``targets`` they are :func:`force_targets` with weights ``beta``. Raises IllPosedError
+    (see :func:`check_presses`) for a sliding contact whose reaction does not press it.
+    """
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
+    contacts = state.contacts
+    meta: list[tuple[int, str]] = []
+    WG: list[tuple[float, float, float]] = []  # W d per reaction column d
+    dn: list[float] = []  # |d| of the normal columns
+    ds: list[tuple[float, float, float]] = []
+    for k, mo in enumerate(modes):
+        g = contacts[k].scalars
+        sig = SLIDING_SENSE[mo]
+        n0, n1, n2 = g.nx, g.ny, g.nq / g.rho
+        f0, f1, f2 = g.ny, -g.nx, g.vq / g.rho
+        s = -sig * g.mu
+        d = (n0 + s * f0, n1 + s * f1, n2 + s * f2)
+        Wd = (W00 * d[0] + W01 * d[1] + W02 * d[2], W10 * d[0] + W11 * d[1] + W12 * d[2],
+              W20 * d[0] + W21 * d[1] + W22 * d[2])
+        if sig != 0:
+            check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
+        meta.append((k, "n"))
+        WG.append(Wd)
+        ds.append(d)
+        dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
+        if sig == 0:
+            meta.append((k, "t"))
+            WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
+    if targets is None:
+        bet = beta if len(modes) == 2 else (1.0,) * len(modes)
+        w0 = w1 = w2 = 0.0
+        for k, d in enumerate(ds):
+            a = bet[k] / dn[k]
+            w0 += a * d[0]
+            w1 += a * d[1]
+            w2 += a * d[2]
+        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        sc = push * nw / math.hypot(W00 * w0 + W01 * w1 + W02 * w2, W10 * w0 + W11 * w1 + W12 * w2,
+                                    W20 * w0 + W21 * w1 + W22 * w2)
+        tg = [sc * bet[k] / (dn[k] * nw) if kind == "n" else 0.0 for k, kind in meta]
+    else:
+        tg = targets
     tmax = max(max(tg), -min(tg))
     ws = push * push * force_weight
     cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
-    m = len(cols)
+    m = len(meta)
     n = 3 + m
     ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
     zeros = [0.0] * m
     A_rows: list[list[float]] = []
     G_rows: list[list[float]] = []
-    contacts = state.contacts
     for j, (k, kind) in enumerate(meta):
         g = contacts[k].scalars
         if kind == "n":
@@ -295,25 +334,29 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], cols: list[t
                 row[3 + j - 1] = -g.mu
                 G_rows.append(row)
     mi, me = len(G_rows), len(A_rows)
-    rows = G_rows + A_rows
-    C = np.array(rows)
-    R = mi + me
-    bu = np.zeros(R)
+    C = np.array(G_rows + A_rows)
+    bu = np.zeros(mi + me)
     P = np.zeros((n, n))
     P.flat[::n + 1] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
-    T = np.array([[1.0, 0.0, 0.0] + [-(W00 * c[0] + W01 * c[1] + W02 * c[2]) for c in cols],
-                  [0.0, 1.0, 0.0] + [-(W10 * c[0] + W11 * c[1] + W12 * c[2]) for c in cols],
-                  [0.0, 0.0, 1.0] + [-(W20 * c[0] + W21 * c[1] + W22 * c[2]) for c in cols]])
+    T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
+                  [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
     q = np.array(ql)
     qp = CommandQP(P, q, C[:mi], bu[:mi], C[mi:], bu[mi:],
-                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)], [_selector(n)], targets,
+                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)], [_selector(n)], np.array(tg),
                    command_map=T)
     # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
     bl, sense = _bounds_and_sense(mi, me)
     qp.__dict__["stacked"] = (C, bu, bl, sense)
     qp.__dict__["scale"] = max(max(ql), -min(ql))
     return qp
+
+
+def check_presses(k: int, mode: str, n_W_d: float) -> None:
+    """Raise IllPosedError when sliding contact ``k``'s reaction along its cone edge ``d = n' - sigma mu v_f``
+    does not press it: ``n'^T B^-1 d <= 0`` (given as ``n_W_d``)."""
+    if n_W_d <= 0:
+        raise IllPosedError(f"contact {k}: sliding {mode} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
+                            "pushing along the cone edge does not press the contact")
 
 
 _SELECTORS: dict[int, Array] = {}

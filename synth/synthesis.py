@@ -25,10 +25,9 @@ from .qp import (
     CommandQP,
     build_command_qp,
     build_nominal_qp_t,
+    check_presses,
     force_targets,
-    force_targets_t,
     reaction_columns,
-    reaction_columns_t,
     solve_qp,
 )
 from .scenarios import Scenario, perturb_state, vertex_scenarios
@@ -143,27 +142,11 @@ class _Setup:
 
 def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[tuple[float, float, float],
                                                                                 tuple[str, ...]]:
-    """Desired motion ``v_t`` (Props. 5 and 7) and modes, checked well-posed for the QP.
-
-    Raises IllPosedError when a sliding contact's cone edge ``d = n' - sigma mu v_f`` does not press
-    it: ``n'^T B^-1 d <= 0``.
-    """
+    """Desired motion ``v_t`` (Props. 5 and 7) and modes."""
     pose = state.pose
     v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi),
                               (float(p2[0]), float(p2[1]), float(p2[2])), speed, tol=tol)
-    modes = desired_modes(state.contacts, v_tt)
-    W = state.W.tolist()
-    for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
-        sig = SLIDING_SENSE[m]
-        if sig != 0:
-            g = geo.scalars
-            npr = g.n_prime
-            d = vec3.axpy(-sig * g.mu, g.v_f, npr)
-            Wd = (vec3.dot(W[0], d), vec3.dot(W[1], d), vec3.dot(W[2], d))
-            if vec3.dot(npr, Wd) <= 0:
-                raise IllPosedError(f"contact {k}: sliding {m} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
-                                    "pushing along the cone edge does not press the contact")
-    return v_tt, modes
+    return v_tt, desired_modes(state.contacts, v_tt)
 
 
 def _forward_predict(state: ContactState, v_c: Array) -> Any:
@@ -177,9 +160,8 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     """The plain single-scenario QP command (the control-rate path): one build, one solve."""
     v_tt, modes = _desired(state, p2, speed, tol)
     K = len(modes)
-    cols, meta = reaction_columns_t(state, modes)
-    targets = np.array(force_targets_t(state, cols, meta, push, tuple(beta[:K]) if K == 2 else (1.0,) * K))
-    qp = build_nominal_qp_t(state, modes, cols, meta, v_tt, targets, push, force_weight)
+    qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
+    targets = qp.targets
     x, info = solve_qp(qp, solver)
     if x is None:
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
@@ -197,6 +179,12 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
            tol: float) -> _Setup:
     K = len(state.contacts)
     v_tt, modes = _desired(state, p2, speed, tol)
+    W = state.W
+    for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
+        sig = SLIDING_SENSE[m]
+        if sig != 0:
+            g = geo.scalars
+            check_presses(k, m, vec3.dot(g.n_prime, tuple(W @ vec3.axpy(-sig * g.mu, g.v_f, g.n_prime))))
     v_t = np.array(v_tt)
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
     targets = force_targets(state, modes, push, bet)
