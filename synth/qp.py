@@ -22,6 +22,7 @@ which leaves no friction margin.)
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 import time
@@ -34,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import SLIDING_SENSE, SolverInfo, sliding_sense
+from .command import SLIDING_SENSE, SolverInfo
 from .errors import IllPosedError, SolverError
 from .state import ContactState
 
@@ -181,68 +182,124 @@ def build_command_qp(states: list[ContactState], modes: tuple[str, ...], v_t: Ar
         Scenario weights in the objective (default: 1 for every scenario).
     """
     K = len(modes)
-    f_min = np.zeros(K) if f_min is None else np.asarray(f_min, dtype=float)
-    s_min = np.zeros(K) if s_min is None else np.asarray(s_min, dtype=float)
     S = len(states)
-    weights = np.ones(S) if weights is None else weights
-    sig = [sliding_sense(m) for m in modes]
-    kinds: list[tuple[int, str]] = []
-    for k, sg in enumerate(sig):
-        kinds.append((k, "n"))
-        if sg == 0:
-            kinds.append((k, "t"))
+    L = _layout(modes, S)
+    m, n, slide, stick = L.m, L.n, L.slide, L.stick
+    # per scenario and contact: n', v_f, mu  -> (S, K, 3), (S, K, 3), (S, K)
+    sc = np.stack([st.frame_rows for st in states])
+    Np, Vf, mu = sc[:, :, 0:3], sc[:, :, 3:6], sc[:, :, 6]
+    # reaction columns (S, m, 3): n' - sigma mu v_f for a normal force (n' when sticking), v_f for a tangential one
+    Gc = L.a_n * Np[:, L.kcol] + (L.b0 + L.b1 * mu[:, L.kcol])[:, :, None] * Vf[:, L.kcol]
+    WG = Gc @ states[0].W.T  # B^-1 times each column
+    # V_s = [I | 0 .. (W G_s) in block s .. 0], stacked (S, 3, n)
+    V = np.zeros((S, 3, n))
+    V[:, L.i3, L.i3] = 1.0
+    V[:, :, 3:].reshape(S, 3, S, m)[L.ar, :, L.ar, :] = WG.transpose(0, 2, 1)
+    tg = np.asarray(targets, dtype=float)
+    tl = tg.tolist()
+    tmax = max(max(tl), -min(tl), 1e-300)
+    cd = force_weight * push * push / np.where(tg != 0, tg * tg, tmax * tmax)
+    w2 = 2.0 * (np.ones(S) if weights is None else np.asarray(weights, dtype=float))
+    Vw = (V * np.sqrt(w2)[:, None, None]).reshape(3 * S, n)
+    P = Vw.T @ Vw
+    P[L.blk, L.blk] += np.outer(w2, cd).ravel()
+    q = -(np.outer(w2, v_t).ravel() @ V.reshape(3 * S, n))
+    q[3:] -= np.outer(w2, cd * tg).ravel()
+    # daqp's stacked form C = [G; A] is filled in place; G and A are views of it
+    req = K + len(stick)
+    mi, me = S * L.rows, S * req
+    C = np.zeros((mi + me, n))
+    # inequality rows per scenario: -lam_n <= -f_min, -sigma v_f . v_o <= -s_min (sliding),
+    # lam_t - mu lam_n <= 0 and -lam_t - mu lam_n <= 0 (sticking)
+    Gm = C[:mi].reshape(S, L.rows, n)
+    Gm[L.unit_s, L.unit_r, L.unit_c] = L.unit_v
+    if L.ns:
+        Gm[:, K:K + L.ns] = (L.neg_sig_slide * Vf[:, slide]) @ V
+    if L.nt:
+        Gm[L.mu_s, L.mu_r, L.mu_c] = -np.concatenate((mu[:, stick], mu[:, stick]), axis=1)
+    # equality rows per scenario: n'_k . v_o (all k), then v_f_k . v_o (sticking k)
+    np.matmul(np.concatenate((Np, Vf[:, stick]), axis=1), V, out=C[mi:].reshape(S, req, n))
+    hs = np.zeros(L.rows)
+    if f_min is not None:
+        hs[:K] = -np.asarray(f_min, dtype=float)
+    if s_min is not None and L.ns:
+        hs[K:K + L.ns] = -np.asarray(s_min, dtype=float)[slide]
+    bu = np.zeros(mi + me)
+    bu[:mi].reshape(S, L.rows)[:] = hs
+    qp = CommandQP(P, q, C[:mi], bu[:mi], C[mi:], bu[mi:], list(L.columns), list(V), tg)
+    bl, sense = _bounds_and_sense(mi, me)
+    qp.__dict__["stacked"] = (C, bu, bl, sense)
+    ql = q.tolist()
+    hl = hs.tolist()
+    qp.__dict__["scale"] = max(max(ql), -min(ql), max(hl) if hl else 0.0, -min(hl) if hl else 0.0)
+    return qp
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Index arrays of the command QP that depend only on the modes and the number of scenarios."""
+
+    m: int
+    n: int
+    rows: int
+    ns: int
+    nt: int
+    slide: NDArray[np.intp]
+    stick: NDArray[np.intp]
+    kcol: NDArray[np.intp]
+    a_n: Array
+    b0: Array
+    b1: Array
+    i3: NDArray[np.intp]
+    ar: NDArray[np.intp]
+    blk: NDArray[np.intp]
+    neg_sig_slide: Array
+    unit_s: NDArray[np.intp]
+    unit_r: NDArray[np.intp]
+    unit_c: NDArray[np.intp]
+    unit_v: Array
+    mu_s: NDArray[np.intp]
+    mu_r: NDArray[np.intp]
+    mu_c: NDArray[np.intp]
+    columns: tuple[Column, ...]
+
+
+@functools.lru_cache(maxsize=256)
+def _layout(modes: tuple[str, ...], S: int) -> _Layout:
+    K = len(modes)
+    sig = np.array([SLIDING_SENSE[mo] for mo in modes], dtype=float)
+    slide, stick = np.flatnonzero(sig != 0), np.flatnonzero(sig == 0)
+    kinds = [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
     m = len(kinds)
     n = 3 + S * m
-    W = states[0].W
-    tscale = np.where(np.abs(targets) > 0, np.abs(targets), max(float(np.max(np.abs(targets))), 1e-300))
-    cdiag = force_weight * push * push / (tscale * tscale)
-    n_idx = [j for j, (_, kind) in enumerate(kinds) if kind == "n"]
-    t_idx = [j for j, (_, kind) in enumerate(kinds) if kind == "t"]
-    slide = [k for k in range(K) if sig[k] != 0]
-    stick = [k for k in range(K) if sig[k] == 0]
-    P = np.zeros((n, n))
-    q = np.zeros(n)
-    A_blocks, G_blocks, h_blocks, Vmaps = [], [], [], []
-    columns: list[Column] = []
-    for s, st in enumerate(states):
-        start = 3 + s * m
-        Gs, _ = reaction_columns(st, modes)
-        V = np.zeros((3, n))
-        V[:, :3] = np.eye(3)
-        V[:, start:start + m] = W @ Gs
-        Vmaps.append(V)
-        wgt = weights[s]
-        P += (2.0 * wgt) * (V.T @ V)
-        q -= (2.0 * wgt) * (V.T @ v_t)
-        sl = slice(start, start + m)
-        P[sl, sl] += np.diag((2.0 * wgt) * cdiag)
-        q[sl] -= (2.0 * wgt) * cdiag * targets
-        Nk = np.array([g.scalars.n_prime for g in st.contacts])
-        Fk = np.array([g.scalars.v_f for g in st.contacts])
-        rows = [Nk @ V]
-        if stick:
-            rows.append(Fk[stick] @ V)
-        A_blocks.append(np.vstack(rows))
-        Gn = np.zeros((K, n))
-        Gn[np.arange(K), [start + j for j in n_idx]] = -1.0
-        G_blocks.append(Gn)
-        h_blocks.append(-f_min)
-        if slide:
-            G_blocks.append(-(np.array([sig[k] for k in slide])[:, None] * (Fk[slide] @ V)))
-            h_blocks.append(-s_min[slide])
-        if stick:
-            mus = np.array([st.contacts[k].scalars.mu for k in stick])
-            for sgn in (1.0, -1.0):
-                Gt = np.zeros((len(stick), n))
-                rows_i = np.arange(len(stick))
-                Gt[rows_i, [start + t_idx[i] for i in range(len(stick))]] = sgn
-                Gt[rows_i, [start + t_idx[i] - 1 for i in range(len(stick))]] = -mus
-                G_blocks.append(Gt)
-                h_blocks.append(np.zeros(len(stick)))
-        columns += [Column(s, k, kind, start + j) for j, (k, kind) in enumerate(kinds)]
-    A = np.vstack(A_blocks)
-    return CommandQP(0.5 * (P + P.T), q, np.vstack(G_blocks), np.concatenate(h_blocks), A, np.zeros(A.shape[0]),
-                     columns, Vmaps, targets)
+    kcol = np.array([k for k, _ in kinds])
+    is_n = np.array([kind == "n" for _, kind in kinds])
+    ncol, tcol = np.flatnonzero(is_n), np.flatnonzero(~is_n)
+    ns, nt = len(slide), len(stick)
+    rows = K + ns + 2 * nt
+    ar = np.arange(S)
+    base = 3 + ar[:, None] * m
+    # unit entries of the inequality rows: -1 on lam_n (rows 0..K), +1 / -1 on lam_t (the two sticking blocks)
+    unit: list[tuple[int, int, int, float]] = []  # (scenario, row, column, value)
+    mus: list[tuple[int, int, int]] = []  # where -mu goes: (scenario, row, column of lam_n)
+    for s in range(S):
+        unit += [(s, k, 3 + s * m + int(ncol[k]), -1.0) for k in range(K)]
+        for blk_i, sgn in enumerate((1.0, -1.0)):
+            for i, k in enumerate(stick):
+                r = K + ns + blk_i * nt + i
+                unit.append((s, r, 3 + s * m + int(tcol[i]), sgn))
+                mus.append((s, r, 3 + s * m + int(ncol[k])))
+    us, ur, uc, uv = (list(t) for t in zip(*unit, strict=True))
+    ms, mr, mc = (list(t) for t in zip(*mus, strict=True)) if mus else ([], [], [])
+    mu_shape = (S, 2 * nt)
+    return _Layout(
+        m, n, rows, ns, nt, slide, stick, kcol,
+        np.where(is_n, 1.0, 0.0)[None, :, None], np.where(is_n, 0.0, 1.0)[None, :],
+        np.where(is_n, -sig[kcol], 0.0)[None, :], np.arange(3), ar, (base + np.arange(m)[None, :]).ravel(),
+        -sig[slide][None, :, None], np.array(us, dtype=np.intp), np.array(ur, dtype=np.intp),
+        np.array(uc, dtype=np.intp), np.array(uv), np.array(ms, dtype=np.intp).reshape(mu_shape),
+        np.array(mr, dtype=np.intp).reshape(mu_shape), np.array(mc, dtype=np.intp).reshape(mu_shape),
+        tuple(Column(s, k, kind, 3 + s * m + j) for s in range(S) for j, (k, kind) in enumerate(kinds)))
 
 
 def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, targets: Array, *, push: float,
@@ -374,7 +431,8 @@ _SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}
 
 
 def _bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
-    """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows with b = 0) and
+    """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows, b = 0 in every
+    command QP) and
     row types, shared per shape (daqp does not write them; tests/test_qp.py)."""
     got = _SENSES.get((mi, me))
     if got is None:

@@ -40,6 +40,13 @@ class ContactState:
         """``B^-1``, shape ``(3, 3)`` (computed once per state)."""
         return np.asarray(np.linalg.inv(self.damping), dtype=float)
 
+    @cached_property
+    def frame_rows(self) -> Array:
+        """Per contact ``(n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu)``, shape ``(k, 7)`` (computed once per
+        state; the scenario QP stacks these)."""
+        return np.array([(g.nx, g.ny, g.nq / g.rho, g.ny, -g.nx, g.vq / g.rho, g.mu)
+                         for g in (geo.scalars for geo in self.contacts)]).reshape(-1, 7)
+
     @property
     def N(self) -> Array:
         """Generalized normals ``n'_k`` as columns, shape ``(3, k)``."""

@@ -179,3 +179,64 @@ def test_infeasible_qp_returns_none():
     for solver in ("daqp", "osqp"):
         x, info = solve_qp(qp, solver)
         assert x is None and info.status == "infeasible"
+
+
+@settings(**{**SETTINGS, "max_examples": 40})
+@given(scenarios(n_contacts=1) | scenarios(n_contacts=2), st.integers(0, 2**31), st.integers(1, 4),
+       st.sampled_from(["desired", "stick", "mixed"]))
+def test_command_qp_encodes_the_predicted_motion_and_forces(sc, seed, S, which):
+    """For random x = (v_c, lam^1..lam^S): the QP's objective equals sum_s w_s (|v_o^s - v_t|^2 +
+    sum_j c_j (lam^s_j - lam*_j)^2) up to its constant, with v_o^s = v_c + B^-1 G^s lam^s from the reaction
+    columns, and its constraint rows are exactly n'.v_o (= 0), v_f.v_o (= 0, sticking), lam_n >= f_min,
+    sigma v_f.v_o >= s_min and |lam_t| <= mu lam_n, in every scenario."""
+    from synth.qp import reaction_columns
+    from synth.scenarios import Scenario, perturb_state
+
+    rng = np.random.default_rng(seed)
+    pr = replace(sc.problem, damping=_random_spd(rng))
+    s0 = contact_state(pr)
+    try:
+        v_t = desired_velocity(s0.contacts, pr.p1, pr.p2, 1.0)
+    except IllPosedError:
+        assume(False)
+    K = len(s0.contacts)
+    modes = {"desired": desired_modes(s0.contacts, v_t), "stick": ("stick",) * K,
+             "mixed": ("stick", "slide-")[:K]}[which]
+    states = [s0] + [perturb_state(s0, Scenario(float(rng.uniform(0.0, 1.0)), tuple(rng.uniform(-0.02, 0.02, K)),
+                                                tuple(rng.uniform(-0.01, 0.01, K)))) for _ in range(S - 1)]
+    tg = force_targets(s0, modes, 0.7, (1.0, 0.6) if K == 2 else (1.0,))
+    f_min = rng.uniform(0, 0.3, K)
+    s_min = rng.uniform(0, 0.3, K)
+    w = rng.uniform(0.5, 2.0, S)
+    qp = build_command_qp(states, modes, v_t, tg, push=0.7, force_weight=0.3, f_min=f_min, s_min=s_min, weights=w)
+    W = np.linalg.inv(pr.damping)
+    m = len(tg)
+    assert qp.n == 3 + S * m
+    tmax = float(abs(tg).max())
+    c = 0.3 * 0.7**2 / np.where(tg != 0, tg, tmax) ** 2
+    for _ in range(3):
+        x = rng.normal(size=qp.n)
+        v_c = x[:3]
+        obj, eq, ineq = 0.0, [], []
+        for s, st_ in enumerate(states):
+            lam = x[3 + s * m: 3 + (s + 1) * m]
+            G, meta = reaction_columns(st_, modes)
+            v_o = v_c + W @ G @ lam
+            assert np.allclose(qp.velocity_maps[s] @ x, v_o, atol=1e-12)
+            obj += w[s] * (float((v_o - v_t) @ (v_o - v_t)) + float(c @ (lam - tg) ** 2))
+            j = 0
+            for k, mo in enumerate(modes):
+                g = st_.contacts[k]
+                eq.append(g.n_prime @ v_o)
+                ineq.append(f_min[k] - lam[j])
+                if mo == "stick":
+                    eq.append(g.v_f @ v_o)
+                    ineq += [lam[j + 1] - g.mu * lam[j], -lam[j + 1] - g.mu * lam[j]]
+                    j += 2
+                else:
+                    ineq.append(s_min[k] - (1 if mo == "slide+" else -1) * (g.v_f @ v_o))
+                    j += 1
+        const = sum(w[s] * (float(v_t @ v_t) + float(c @ tg**2)) for s in range(S))
+        assert abs(0.5 * x @ qp.P @ x + qp.q @ x + const - obj) <= 1e-9 * max(1.0, obj)
+        assert np.allclose(np.sort(qp.A @ x - qp.b), np.sort(eq), atol=1e-10)
+        assert np.allclose(np.sort(qp.G @ x - qp.h), np.sort(ineq), atol=1e-10)
