@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from .polygon import Polygon
 from .problem import ContactSpec, Pose, Problem
+from .vec3 import Vec3
 
 Array = NDArray[np.float64]
 
@@ -229,6 +230,39 @@ def face_line(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int, fix
     return n, float(n @ m + mobile.edge_normal(mobile_index) @ u0)
 
 
+def _contact_floats(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int, fixed_index: int, x: float,
+                    y: float, phi: float) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """Normal ``(n_x, n_y)``, ``D`` (the C-face is ``n . (x, y) = D``), contact point ``c`` and the end points
+    ``a, b`` of the edge in contact, all in {W}, at pose ``(x, y, phi)``."""
+    co, si = math.cos(phi), math.sin(phi)
+    if kind == "B":
+        vx, vy = mobile.points[mobile_index]
+        cx, cy = x + co * vx - si * vy, y + si * vx + co * vy
+        ax, ay = fixed.points[fixed_index]
+        bx, by = fixed.points[(fixed_index + 1) % fixed.n]
+        nx, ny = fixed.normals[fixed_index]
+        D = nx * ax + ny * ay - (nx * (cx - x) + ny * (cy - y))
+    else:
+        tx, ty = mobile.normals[mobile_index]
+        nx, ny = -(co * tx - si * ty), -(si * tx + co * ty)
+        cx, cy = fixed.points[fixed_index]
+        u0x, u0y = mobile.points[mobile_index]
+        u1x, u1y = mobile.points[(mobile_index + 1) % mobile.n]
+        ax, ay = x + co * u0x - si * u0y, y + si * u0x + co * u0y
+        bx, by = x + co * u1x - si * u1y, y + si * u1x + co * u1y
+        D = nx * cx + ny * cy + tx * u0x + ty * u0y
+    return nx, ny, D, cx, cy, ax, ay, bx, by
+
+
+def gap_and_normal(problem: Problem, spec: ContactSpec, x: float, y: float, phi: float) -> tuple[float, Vec3]:
+    """The gap ``n . (x, y) - D`` [length] and the generalized normal ``n'`` of contact ``spec`` at pose
+    ``(x, y, phi)``, as plain floats (what a Newton projection onto the C-face needs)."""
+    nx, ny, D, cx, cy, *_ = _contact_floats(problem.mobile, problem.fixed[spec.fixed], spec.type, spec.mobile_index,
+                                            spec.fixed_index, x, y, phi)
+    rx, ry = x - cx, y - cy
+    return nx * x + ny * y - D, (nx, ny, (nx * ry - ny * rx) / problem.rho)
+
+
 def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobile_index: int,
                   fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
     """Geometry of one basic contact at ``pose``.
@@ -253,23 +287,7 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
         Friction coefficient.
     """
     x, y, phi = pose.x, pose.y, pose.phi
-    co, si = math.cos(phi), math.sin(phi)
-    if kind == "B":
-        vx, vy = mobile.points[mobile_index]
-        cx, cy = x + co * vx - si * vy, y + si * vx + co * vy
-        ax, ay = fixed.points[fixed_index]
-        bx, by = fixed.points[(fixed_index + 1) % fixed.n]
-        nx, ny = fixed.normals[fixed_index]
-        D = nx * ax + ny * ay - (nx * (cx - x) + ny * (cy - y))
-    else:
-        tx, ty = mobile.normals[mobile_index]
-        nx, ny = -(co * tx - si * ty), -(si * tx + co * ty)
-        cx, cy = fixed.points[fixed_index]
-        u0x, u0y = mobile.points[mobile_index]
-        u1x, u1y = mobile.points[(mobile_index + 1) % mobile.n]
-        ax, ay = x + co * u0x - si * u0y, y + si * u0x + co * u0y
-        bx, by = x + co * u1x - si * u1y, y + si * u1x + co * u1y
-        D = nx * cx + ny * cy + tx * u0x + ty * u0y
+    nx, ny, D, cx, cy, ax, ay, bx, by = _contact_floats(mobile, fixed, kind, mobile_index, fixed_index, x, y, phi)
     dx, dy = bx - ax, by - ay
     L2 = dx * dx + dy * dy
     s = ((cx - ax) * dx + (cy - ay) * dy) / L2

@@ -14,22 +14,15 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .polygon import Polygon
+from .polygon import Polygon, to_frame
 from .problem import ContactSpec, Pose
 
 Array = NDArray[np.float64]
 
 
-def _edges(v: Array) -> tuple[Array, Array, Array, Array]:
-    """Start points, directions, lengths and outward unit normals of a CCW polygon's edges."""
-    d = np.roll(v, -1, axis=0) - v
-    L = np.hypot(d[:, 0], d[:, 1])
-    n = np.column_stack((d[:, 1], -d[:, 0])) / L[:, None]
-    return v, d, L, n
-
-
 def _candidates(pts: Array, frames: tuple[Array, Array, Array, Array], tol: float) -> list[tuple[int, int]]:
-    """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``frames`` from :func:`_edges`)."""
+    """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``frames`` from
+    :attr:`Polygon.edge_frames`)."""
     a, d, L, n = frames
     rel = pts[:, None, :] - a[None, :, :]
     gap = np.einsum("pek,ek->pe", rel, n)
@@ -39,10 +32,13 @@ def _candidates(pts: Array, frames: tuple[Array, Array, Array, Array], tol: floa
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(ok), strict=True)]
 
 
-def _adjacent_ok(n: Array, apex: Array, prev: Array, nxt: Array, side: float, tol: float) -> bool:
-    for w in (prev, nxt):
-        dd = w - apex
-        if side * float(n @ dd) < -tol * max(1.0, math.hypot(dd[0], dd[1])):
+def _adjacent_ok(n: tuple[float, float], pts: list[list[float]], v: int, tol: float) -> bool:
+    """Whether neither edge at vertex ``v`` of the polygon ``pts`` goes behind the other polygon's edge with
+    outward unit normal ``n`` (into that polygon), within ``tol``."""
+    ax, ay = pts[v]
+    for wx, wy in (pts[v - 1], pts[(v + 1) % len(pts)]):
+        dx, dy = wx - ax, wy - ay
+        if n[0] * dx + n[1] * dy < -tol * max(1.0, math.hypot(dx, dy)):
             return False
     return True
 
@@ -68,21 +64,23 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     """
     del rho
     wv = mobile.transformed(pose.x, pose.y, pose.phi)
-    nm = mobile.n
     b_found: list[ContactSpec] = []
     a_found: list[ContactSpec] = []
-    mob = _edges(wv)
-    mob_n = mob[3]
+    # type A pairs are tested in the mobile polygon's own frame (gaps and segment positions do not change
+    # under the rigid motion), where its edge frames are cached
+    mob = mobile.edge_frames
+    wl: list[list[float]] | None = None
     for f, poly in enumerate(fixed):
-        fv = poly.vertices
-        fix = poly.edge_frames
-        fix_n = fix[3]
-        for v, e in _candidates(wv, fix, tol):
-            if _adjacent_ok(fix_n[e], wv[v], wv[v - 1], wv[(v + 1) % nm], +1.0, tol):
+        fv = to_frame(poly.vertices, pose.x, pose.y, pose.phi)
+        for v, e in _candidates(wv, poly.edge_frames, tol):
+            wl = wv.tolist() if wl is None else wl
+            if _adjacent_ok(poly.normals[e], wl, v, tol):
                 b_found.append(ContactSpec("B", v, f, e, mu))
+        fl: list[list[float]] | None = None
         for m, e in _candidates(fv, mob, tol):
-            # n (from the fixed object into the mobile one) is minus the mobile edge's outward normal
-            if _adjacent_ok(-mob_n[e], fv[m], fv[m - 1], fv[(m + 1) % poly.n], -1.0, tol):
+            fl = fv.tolist() if fl is None else fl
+            # the fixed vertex's edges must stay outside the mobile edge (both in the mobile frame)
+            if _adjacent_ok(mobile.normals[e], fl, m, tol):
                 a_found.append(ContactSpec("A", e, f, m, mu))
     b_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
     a_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))

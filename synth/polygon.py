@@ -248,22 +248,50 @@ def points_depth(poly: Array, pts: Array, edges: tuple[Array, Array, Array] | No
 
     ``edges`` may pass the polygon's precomputed ``(a, b, d)`` (edge starts, ends, directions).
     """
-    if edges is None:
-        a = poly
-        b = np.roll(poly, -1, axis=0)
-        d = b - a
-    else:
-        a, b, d = edges
+    e = _edge_arrays(poly) if edges is None else edges
+    dist = _boundary_distance(e, pts)
+    return np.where(_inside(e, pts), dist, -dist)
+
+
+def deepest_inside(edges: tuple[Array, Array, Array], pts: Array) -> float:
+    """Largest depth of the points ``pts`` (shape (k, 2)) strictly inside the polygon with edge arrays
+    ``edges`` (:attr:`Polygon.edge_arrays`), 0 when none is inside [length]: ``max(0, points_depth)``,
+    with distances computed only for the inside points."""
+    inside = _inside(edges, pts)
+    if not inside.any():
+        return 0.0
+    return float(_boundary_distance(edges, pts[inside]).max())
+
+
+def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:
+    """Points ``pts`` (shape (k, 2), in {W}) in the frame of pose ``(x, y, phi)``: ``R(phi)^T (p - (x, y))``."""
+    c, s = math.cos(phi), math.sin(phi)
+    dx, dy = pts[:, 0] - x, pts[:, 1] - y
+    return np.column_stack((c * dx + s * dy, c * dy - s * dx))
+
+
+def _edge_arrays(poly: Array) -> tuple[Array, Array, Array]:
+    b = np.roll(poly, -1, axis=0)
+    return poly, b, b - poly
+
+
+def _inside(edges: tuple[Array, Array, Array], pts: Array) -> NDArray[np.bool_]:
+    """Even-odd crossing test of every point, shape (k,)."""
+    a, b, d = edges
     px, py = pts[:, 0:1], pts[:, 1:2]
     crosses = (a[None, :, 1] > py) != (b[None, :, 1] > py)
     with np.errstate(divide="ignore", invalid="ignore"):
         xint = a[None, :, 0] + (py - a[None, :, 1]) * d[None, :, 0] / d[None, :, 1]
-    inside = (np.count_nonzero(crosses & (xint > px), axis=1) % 2) == 1
+    return (np.count_nonzero(crosses & (xint > px), axis=1) % 2) == 1
+
+
+def _boundary_distance(edges: tuple[Array, Array, Array], pts: Array) -> Array:
+    """Distance of every point to the polygon's boundary, shape (k,)."""
+    a, _, d = edges
     rel = pts[:, None, :] - a[None, :, :]
     t = np.clip(np.einsum("pek,ek->pe", rel, d) / (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])[None, :], 0.0, 1.0)
     diff = rel - t[..., None] * d[None, :, :]
-    dist = np.sqrt(np.min(np.einsum("pek,pek->pe", diff, diff), axis=1))
-    return np.where(inside, dist, -dist)
+    return np.asarray(np.sqrt(np.min(np.einsum("pek,pek->pe", diff, diff), axis=1)))
 
 
 def penetration(p: Array, q: Array, tol: float) -> str | None:

@@ -25,11 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .closed_form import closed_form_from_state
-from .contact import contact_geometry
+from .contact import contact_geometry, gap_and_normal
 from .detect import detect_contacts
 from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from .forward import predict
-from .polygon import points_depth
+from .polygon import deepest_inside, to_frame
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .progress import Progress
 from .state import ContactState
@@ -137,11 +137,12 @@ def _key(c: ContactSpec) -> str:
 
 def penetration_depth(problem: Problem, pose: Pose) -> float:
     """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length]."""
-    world = problem.mobile.transformed(pose.x, pose.y, pose.phi)
-    worst = 0.0
+    mob = problem.mobile
+    world = mob.transformed(pose.x, pose.y, pose.phi)
+    # fixed vertices are tested in the mobile polygon's own frame, where its edge arrays are cached
+    worst = deepest_inside(mob.edge_arrays, to_frame(problem.fixed_vertices, pose.x, pose.y, pose.phi))
     for f in problem.fixed:
-        worst = max(worst, float(points_depth(f.vertices, world, f.edge_arrays).max()),
-                    float(points_depth(world, f.vertices).max()))
+        worst = max(worst, deepest_inside(f.edge_arrays, world))
     return worst
 
 
@@ -152,12 +153,11 @@ def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
     rho = problem.rho
     x, y, q = float(p[0]), float(p[1]), float(p[2])
     for _ in range(8):
-        pose = Pose(x, y, q / rho)
-        geos = [contact_geometry(problem, s, pose) for s in specs]
-        gaps = [g.gap for g in geos]
+        gn = [gap_and_normal(problem, s, x, y, q / rho) for s in specs]
+        gaps = [g for g, _ in gn]
         if max(abs(v) for v in gaps) <= 1e-13 * problem.size:
             break
-        J = [g.scalars.n_prime for g in geos]
+        J = [a for _, a in gn]
         if len(J) == 1:
             a = J[0]
             s_ = gaps[0] / (a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
@@ -272,8 +272,11 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             active = tuple(found)
             state = ContactState(tuple(contact_geometry(world, c, pose) for c in active), problem.damping,
                                  pose, problem.rho)
-            dstate = ContactState(tuple(contact_geometry(model, c, pose) for c in desired), problem.damping,
-                                  pose, problem.rho)
+            if world is model and list(active) == desired:
+                dstate = state  # the model's desired contacts are the plant's active ones
+            else:
+                dstate = ContactState(tuple(contact_geometry(model, c, pose) for c in desired), problem.damping,
+                                      pose, problem.rho)
             try:
                 if method == "constant":
                     assert v_c is not None

@@ -281,3 +281,21 @@ def test_contact_spec_is_what_the_problem_lists() -> None:
     """ContactSpec from make_problem carries the listed features and the per-contact mu."""
     p = _tall_rod(mu=0.7)
     assert p.contacts == (ContactSpec("B", 0, 0, 2, 0.7),)
+
+
+@settings(**SETTINGS)
+@given(scenarios(n_contacts=1) | scenarios(n_contacts=2), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3),
+       st.floats(-0.5, 0.5))
+def test_gap_and_normal_is_the_exact_gap_and_its_gradient(sc, dx, dy, dphi):
+    """The projection's plain-float gap equals the exact gap (tests/strategies.exact_gap) away from the
+    contact, and its normal equals ContactGeometry's n' (itself checked against finite differences)."""
+    from synth.contact import gap_and_normal
+    from synth.problem import Pose
+
+    p = sc.problem
+    pose = Pose(p.start.x + dx, p.start.y + dy, p.start.phi + dphi)
+    pt = pose.generalized(p.rho)
+    for spec in sc.specs:
+        gap, n_prime = gap_and_normal(p, spec, pose.x, pose.y, pose.phi)
+        assert abs(gap - exact_gap(p, spec, pt)) <= 1e-9 * p.size
+        assert np.allclose(n_prime, contact_geometry(p, spec, pose).n_prime, atol=1e-12)

@@ -272,3 +272,21 @@ def test_penetration_containment() -> None:
     small = 0.25 * SQUARE + 0.3
     assert penetration(SQUARE, small, 1e-9) is not None
     assert penetration(small, SQUARE, 1e-9) is not None
+
+
+@settings(**SETTINGS)
+@given(st.integers(0, 2**31))
+def test_deepest_inside_is_the_largest_positive_depth(seed):
+    """deepest_inside equals max(0, points_depth) on random convex polygons and random points, and to_frame
+    inverts the rigid placement used by Polygon.transformed."""
+    from synth.polygon import deepest_inside, points_depth, to_frame
+
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
+    poly = Polygon(np.column_stack((np.cos(ang), np.sin(ang))) * rng.uniform(0.5, 2.0))
+    assume(not polygon_defects(poly.vertices, 1e-6))
+    pts = rng.uniform(-2.5, 2.5, size=(int(rng.integers(1, 9)), 2))
+    expected = max(0.0, float(points_depth(poly.vertices, pts).max()))
+    assert deepest_inside(poly.edge_arrays, pts) == pytest.approx(expected, abs=1e-15)
+    x, y, phi = rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-np.pi, np.pi)
+    assert np.allclose(to_frame(poly.transformed(x, y, phi), x, y, phi), poly.vertices, atol=1e-12)
