@@ -69,6 +69,11 @@ class Polygon:
         """Edge starts, ends and directions, each shape ``(n, 2)``."""
         return self.vertices, np.roll(self.vertices, -1, axis=0), self._edges
 
+    @cached_property
+    def depth_arrays(self) -> DepthArrays:
+        """:func:`depth_arrays` of this polygon (for :func:`deepest_inside`)."""
+        return depth_arrays(*self.edge_arrays)
+
     @property
     def n(self) -> int:
         """Number of vertices (and of edges)."""
@@ -248,19 +253,31 @@ def points_depth(poly: Array, pts: Array, edges: tuple[Array, Array, Array] | No
 
     ``edges`` may pass the polygon's precomputed ``(a, b, d)`` (edge starts, ends, directions).
     """
-    e = _edge_arrays(poly) if edges is None else edges
+    e = depth_arrays(*(_edge_arrays(poly) if edges is None else edges))
     dist = _boundary_distance(e, pts)
     return np.where(_inside(e, pts), dist, -dist)
 
 
-def deepest_inside(edges: tuple[Array, Array, Array], pts: Array) -> float:
-    """Largest depth of the points ``pts`` (shape (k, 2)) strictly inside the polygon with edge arrays
-    ``edges`` (:attr:`Polygon.edge_arrays`), 0 when none is inside [length]: ``max(0, points_depth)``,
+DepthArrays = tuple[Array, Array, Array, Array, Array, Array, Array]
+
+
+def depth_arrays(a: Array, b: Array, d: Array) -> DepthArrays:
+    """What the depth tests need of a polygon with edges ``a -> b = a + d``: ``(a_x, a_y, b_y, dx/dy, a, d,
+    1/|d|^2)``, with ``dx/dy`` set to 0 on horizontal edges (which no horizontal ray crosses)."""
+    dy = d[:, 1]
+    flat = dy == 0
+    inv_slope = np.where(flat, 0.0, d[:, 0] / np.where(flat, 1.0, dy))
+    return a[:, 0], a[:, 1], b[:, 1], inv_slope, a, d, 1.0 / (d[:, 0] * d[:, 0] + dy * dy)
+
+
+def deepest_inside(arrays: DepthArrays, pts: Array) -> float:
+    """Largest depth of the points ``pts`` (shape (k, 2)) strictly inside the polygon with depth arrays
+    ``arrays`` (:attr:`Polygon.depth_arrays`), 0 when none is inside [length]: ``max(0, points_depth)``,
     with distances computed only for the inside points."""
-    inside = _inside(edges, pts)
+    inside = _inside(arrays, pts)
     if not inside.any():
         return 0.0
-    return float(_boundary_distance(edges, pts[inside]).max())
+    return float(_boundary_distance(arrays, pts[inside]).max())
 
 
 def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:
@@ -275,23 +292,22 @@ def _edge_arrays(poly: Array) -> tuple[Array, Array, Array]:
     return poly, b, b - poly
 
 
-def _inside(edges: tuple[Array, Array, Array], pts: Array) -> NDArray[np.bool_]:
-    """Even-odd crossing test of every point, shape (k,)."""
-    a, b, d = edges
+def _inside(arrays: DepthArrays, pts: Array) -> NDArray[np.bool_]:
+    """Even-odd crossing test of every point (a ray toward +x), shape (k,)."""
+    ax, ay, by, inv_slope = arrays[:4]
     px, py = pts[:, 0:1], pts[:, 1:2]
-    crosses = (a[None, :, 1] > py) != (b[None, :, 1] > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xint = a[None, :, 0] + (py - a[None, :, 1]) * d[None, :, 0] / d[None, :, 1]
-    return (np.count_nonzero(crosses & (xint > px), axis=1) % 2) == 1
+    crosses = (ay > py) != (by > py)
+    xint = ax + (py - ay) * inv_slope
+    return np.count_nonzero(crosses & (xint > px), axis=1) % 2 == 1
 
 
-def _boundary_distance(edges: tuple[Array, Array, Array], pts: Array) -> Array:
+def _boundary_distance(arrays: DepthArrays, pts: Array) -> Array:
     """Distance of every point to the polygon's boundary, shape (k,)."""
-    a, _, d = edges
+    a, d, inv_l2 = arrays[4:]
     rel = pts[:, None, :] - a[None, :, :]
-    t = np.clip(np.einsum("pek,ek->pe", rel, d) / (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])[None, :], 0.0, 1.0)
-    diff = rel - t[..., None] * d[None, :, :]
-    return np.asarray(np.sqrt(np.min(np.einsum("pek,pek->pe", diff, diff), axis=1)))
+    t = np.minimum(np.maximum(np.einsum("pek,ek->pe", rel, d) * inv_l2, 0.0), 1.0)
+    diff = rel - t[..., None] * d
+    return np.asarray(np.sqrt(np.einsum("pek,pek->pe", diff, diff).min(axis=1)))
 
 
 def penetration(p: Array, q: Array, tol: float) -> str | None:

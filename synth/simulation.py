@@ -140,9 +140,9 @@ def penetration_depth(problem: Problem, pose: Pose) -> float:
     mob = problem.mobile
     world = mob.transformed(pose.x, pose.y, pose.phi)
     # fixed vertices are tested in the mobile polygon's own frame, where its edge arrays are cached
-    worst = deepest_inside(mob.edge_arrays, to_frame(problem.fixed_vertices, pose.x, pose.y, pose.phi))
+    worst = deepest_inside(mob.depth_arrays, to_frame(problem.fixed_vertices, pose.x, pose.y, pose.phi))
     for f in problem.fixed:
-        worst = max(worst, deepest_inside(f.edge_arrays, world))
+        worst = max(worst, deepest_inside(f.depth_arrays, world))
     return worst
 
 
@@ -237,6 +237,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     dist0 = float(np.linalg.norm(p2 - p))
     max_steps = int(20 * dist0 / (cmd.speed * dt)) + 200 if max_steps is None else max_steps
     goal_tol = 1e-3 * size if goal_tol is None else goal_tol
+    p2t = p2.tolist()
     desired = list(problem.contacts)
     desired_keys = {c.key() for c in desired}
     mu_of = {c.key(): c.mu for c in world.contacts}  # the true friction of each listed contact
@@ -252,7 +253,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         for i in range(max_steps):
             bar.update(i)
             pose = Pose.from_generalized(p, problem.rho)
-            err = float(np.linalg.norm(p2 - p))
+            err = math.dist(p2t, p.tolist())
             if err <= goal_tol:
                 reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
                 break
@@ -303,7 +304,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             sols = list(pred.solutions)
             amb = len(sols) > 1
             n_amb += int(amb)
-            sol = min(sols, key=lambda s: float(np.linalg.norm(s.v_o)))
+            sol = min(sols, key=lambda s: math.hypot(*s.v_o)) if amb else sols[0]
             if amb and ambiguity == "desired" and dmodes:
                 idx = [active.index(c) if c in active else -1 for c in desired]
                 for s in sols:
@@ -311,11 +312,12 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                         sol = s
                         break
             v_o = np.asarray(sol.v_o, dtype=float)
-            h = min(dt, err / max(float(np.linalg.norm(v_o)), 1e-300))
+            speed_o = math.hypot(*v_o.tolist())
+            h = min(dt, err / max(speed_o, 1e-300))
             steps.append(Step(t, pose, u, v_o, tuple(_key(c) for c in active), tuple(sol.modes),
                               tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
                               pen_here))
-            if float(np.linalg.norm(v_o)) <= 1e-9 * cmd.speed:
+            if speed_o <= 1e-9 * cmd.speed:
                 reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
                 break
             keep = [c for c, m in zip(active, sol.modes, strict=True) if m != "separate"]

@@ -274,19 +274,30 @@ def test_penetration_containment() -> None:
     assert penetration(small, SQUARE, 1e-9) is not None
 
 
+U_SHAPE = np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [0.5, 1.0], [0.5, 0.0], [-0.5, 0.0], [-0.5, 1.0],
+                    [-2.0, 1.0]])  # a hole: non-convex, with horizontal and vertical edges
+
+
 @settings(**SETTINGS)
-@given(st.integers(0, 2**31))
-def test_deepest_inside_is_the_largest_positive_depth(seed):
-    """deepest_inside equals max(0, points_depth) on random convex polygons and random points, and to_frame
-    inverts the rigid placement used by Polygon.transformed."""
-    from synth.polygon import deepest_inside, points_depth, to_frame
+@given(st.integers(0, 2**31), st.booleans())
+def test_vectorized_depths_equal_the_scalar_point_depth(seed, u_shape):
+    """points_depth and deepest_inside agree with the loop implementation point_depth on random convex
+    polygons and on a U-shaped hole (horizontal edges; points on vertex heights and on the boundary), and
+    to_frame inverts the rigid placement used by Polygon.transformed."""
+    from synth.polygon import deepest_inside, point_depth, points_depth, to_frame
 
     rng = np.random.default_rng(seed)
-    ang = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
-    poly = Polygon(np.column_stack((np.cos(ang), np.sin(ang))) * rng.uniform(0.5, 2.0))
-    assume(not polygon_defects(poly.vertices, 1e-6))
-    pts = rng.uniform(-2.5, 2.5, size=(int(rng.integers(1, 9)), 2))
-    expected = max(0.0, float(points_depth(poly.vertices, pts).max()))
-    assert deepest_inside(poly.edge_arrays, pts) == pytest.approx(expected, abs=1e-15)
+    if u_shape:
+        poly = Polygon(U_SHAPE)
+    else:
+        ang = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
+        poly = Polygon(np.column_stack((np.cos(ang), np.sin(ang))) * rng.uniform(0.5, 2.0))
+        assume(not polygon_defects(poly.vertices, 1e-6))
+    k = int(rng.integers(1, 9))
+    pts = rng.uniform(-2.5, 2.5, size=(k, 2))
+    pts[: k // 2, 1] = rng.choice(poly.vertices[:, 1], k // 2)  # at vertex heights (ray through a vertex)
+    expected = np.array([point_depth(poly.vertices, q) for q in pts])
+    assert np.allclose(points_depth(poly.vertices, pts), expected, atol=1e-12)
+    assert deepest_inside(poly.depth_arrays, pts) == pytest.approx(max(0.0, float(expected.max())), abs=1e-12)
     x, y, phi = rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-np.pi, np.pi)
     assert np.allclose(to_frame(poly.transformed(x, y, phi), x, y, phi), poly.vertices, atol=1e-12)
