@@ -20,15 +20,14 @@ from .problem import ContactSpec, Pose
 Array = NDArray[np.float64]
 
 
-def _candidates(pts: Array, frames: tuple[Array, Array, Array, Array], tol: float) -> list[tuple[int, int]]:
-    """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``frames`` from
-    :attr:`Polygon.edge_frames`)."""
-    a, d, L, n = frames
-    rel = pts[:, None, :] - a[None, :, :]
-    gap = np.einsum("pek,ek->pe", rel, n)
-    s = np.einsum("pek,ek->pe", rel, d) / (L * L)[None, :]
-    slack = (tol / L)[None, :]
-    ok = (np.abs(gap) <= tol) & (s >= -slack) & (s <= 1.0 + slack)
+def _candidates(pts: Array, poly: Polygon, tol: float) -> list[tuple[int, int]]:
+    """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``poly``'s
+    :attr:`Polygon.segment_map`, in the frame of ``pts``)."""
+    M, c, inv_len = poly.segment_map
+    gs = pts @ M - c
+    E = inv_len.shape[0]
+    slack = tol * inv_len
+    ok = (np.abs(gs[:, :E]) <= tol) & (gs[:, E:] >= -slack) & (gs[:, E:] <= 1.0 + slack)
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(ok), strict=True)]
 
 
@@ -68,16 +67,15 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     a_found: list[ContactSpec] = []
     # type A pairs are tested in the mobile polygon's own frame (gaps and segment positions do not change
     # under the rigid motion), where its edge frames are cached
-    mob = mobile.edge_frames
     wl: list[list[float]] | None = None
     for f, poly in enumerate(fixed):
         fv = to_frame(poly.vertices, pose.x, pose.y, pose.phi)
-        for v, e in _candidates(wv, poly.edge_frames, tol):
+        for v, e in _candidates(wv, poly, tol):
             wl = wv.tolist() if wl is None else wl
             if _adjacent_ok(poly.normals[e], wl, v, tol):
                 b_found.append(ContactSpec("B", v, f, e, mu))
         fl: list[list[float]] | None = None
-        for m, e in _candidates(fv, mob, tol):
+        for m, e in _candidates(fv, mobile, tol):
             fl = fv.tolist() if fl is None else fl
             # the fixed vertex's edges must stay outside the mobile edge (both in the mobile frame)
             if _adjacent_ok(mobile.normals[e], fl, m, tol):

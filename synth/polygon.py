@@ -70,6 +70,17 @@ class Polygon:
         return self.vertices, np.roll(self.vertices, -1, axis=0), self._edges
 
     @cached_property
+    def segment_map(self) -> tuple[Array, Array, Array]:
+        """``(M, c, 1/L)`` with ``p @ M - c = [gap_e(p) | s_e(p)]`` for a point ``p``, shape ``(2, 2n)``: the
+        signed distance from every edge's line (positive outside) and the position along the edge
+        (0 at its start, 1 at its end); ``L`` the edge lengths."""
+        a, d, L, nrm = self.edge_frames
+        ds = d / (L * L)[:, None]
+        M = np.hstack((nrm.T, ds.T))
+        c = np.concatenate(((a * nrm).sum(axis=1), (a * ds).sum(axis=1)))
+        return M, c, 1.0 / L
+
+    @cached_property
     def depth_arrays(self) -> DepthArrays:
         """:func:`depth_arrays` of this polygon (for :func:`deepest_inside`)."""
         return depth_arrays(*self.edge_arrays)
