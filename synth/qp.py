@@ -29,7 +29,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -227,7 +227,7 @@ def build_command_qp(states: list[ContactState], modes: tuple[str, ...], v_t: Ar
     bu = np.zeros(mi + me)
     bu[:mi].reshape(S, L.rows)[:] = hs
     qp = CommandQP(P, q, C[:mi], bu[:mi], C[mi:], bu[mi:], list(L.columns), list(V), tg)
-    bl, sense = _bounds_and_sense(mi, me)
+    bl, sense = bounds_and_sense(mi, me)
     qp.__dict__["stacked"] = (C, bu, bl, sense)
     ql = q.tolist()
     hl = hs.tolist()
@@ -318,20 +318,58 @@ def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, ta
                               force_weight=force_weight, targets=targets.tolist())
 
 
+class NominalParts(NamedTuple):
+    """The nominal QP of :func:`build_nominal_qp` as the arrays daqp takes and the lists they came from."""
+
+    P: Array
+    q: Array
+    C: Array
+    bu: Array
+    mi: int
+    meta: list[tuple[int, str]]
+    WG: list[tuple[float, float, float]]
+    targets: list[float]
+    scale: float
+
+
 def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
                        force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
                        targets: list[float] | None = None) -> CommandQP:
-    """:func:`build_nominal_qp` on plain floats (the control-rate path), one pass over the contacts.
+    """:func:`build_nominal_qp` on plain floats: :func:`nominal_parts` as a :class:`CommandQP`."""
+    pa = nominal_parts(state, modes, vt, push=push, force_weight=force_weight, beta=beta, targets=targets)
+    n, mi, WG = pa.P.shape[0], pa.mi, pa.WG
+    T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
+                  [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
+    C, bu = pa.C, pa.bu
+    qp = CommandQP(pa.P, pa.q, C[:mi], bu[:mi], C[mi:], bu[mi:],
+                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(pa.meta)], [_selector(n)],
+                   np.array(pa.targets), command_map=T)
+    # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
+    qp.__dict__["stacked"] = (C, bu, *bounds_and_sense(mi, C.shape[0] - mi))
+    qp.__dict__["scale"] = pa.scale
+    return qp
+
+
+def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
+                  force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
+                  targets: list[float] | None = None) -> NominalParts:
+    """The nominal QP's arrays on plain floats (the control-rate path), one pass over the contacts.
 
     Without ``targets`` they are :func:`force_targets` with weights ``beta``. Raises IllPosedError
     (see :func:`check_presses`) for a sliding contact whose reaction does not press it.
     """
     (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
     contacts = state.contacts
+    K = len(modes)
+    m = K + sum(1 for mo in modes if SLIDING_SENSE[mo] == 0)
+    n = 3 + m
+    zeros = [0.0] * m
     meta: list[tuple[int, str]] = []
     WG: list[tuple[float, float, float]] = []  # W d per reaction column d
     dn: list[float] = []  # |d| of the normal columns
     ds: list[tuple[float, float, float]] = []
+    A_rows: list[list[float]] = []  # n' . v_o = 0; v_f . v_o = 0 (sticking)
+    G_rows: list[list[float]] = []  # -lam_n <= 0; -sigma v_f . v_o <= 0 (sliding); +-lam_t - mu lam_n <= 0
     for k, mo in enumerate(modes):
         g = contacts[k].scalars
         sig = SLIDING_SENSE[mo]
@@ -341,15 +379,27 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[fl
         d = (n0 + s * f0, n1 + s * f1, n2 + s * f2)
         Wd = (W00 * d[0] + W01 * d[1] + W02 * d[2], W10 * d[0] + W11 * d[1] + W12 * d[2],
               W20 * d[0] + W21 * d[1] + W22 * d[2])
-        if sig != 0:
-            check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
+        j = len(meta)
         meta.append((k, "n"))
         WG.append(Wd)
         ds.append(d)
         dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
-        if sig == 0:
+        A_rows.append([n0, n1, n2] + zeros)
+        row = [0.0] * n
+        row[3 + j] = -1.0
+        G_rows.append(row)
+        if sig != 0:
+            check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
+            G_rows.append([-sig * f0, -sig * f1, -sig * f2] + zeros)
+        else:
             meta.append((k, "t"))
             WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
+            A_rows.append([f0, f1, f2] + zeros)
+            for sgn in (1.0, -1.0):
+                row = [0.0] * n
+                row[4 + j] = sgn
+                row[3 + j] = -g.mu
+                G_rows.append(row)
     if targets is None:
         bet = beta if len(modes) == 2 else (1.0,) * len(modes)
         w0 = w1 = w2 = 0.0
@@ -367,45 +417,14 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[fl
     tmax = max(max(tg), -min(tg))
     ws = push * push * force_weight
     cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
-    m = len(meta)
-    n = 3 + m
     ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
-    zeros = [0.0] * m
-    A_rows: list[list[float]] = []
-    G_rows: list[list[float]] = []
-    for j, (k, kind) in enumerate(meta):
-        g = contacts[k].scalars
-        if kind == "n":
-            A_rows.append([g.nx, g.ny, g.nq / g.rho] + zeros)
-            row = [0.0] * n
-            row[3 + j] = -1.0
-            G_rows.append(row)
-            sig = SLIDING_SENSE[modes[k]]
-            if sig != 0:
-                G_rows.append([-sig * g.ny, sig * g.nx, -sig * g.vq / g.rho] + zeros)
-        else:
-            A_rows.append([g.ny, -g.nx, g.vq / g.rho] + zeros)
-            for sgn in (1.0, -1.0):
-                row = [0.0] * n
-                row[3 + j] = sgn
-                row[3 + j - 1] = -g.mu
-                G_rows.append(row)
-    mi, me = len(G_rows), len(A_rows)
+    mi = len(G_rows)
     C = np.array(G_rows + A_rows)
-    bu = np.zeros(mi + me)
+    bu = np.zeros(C.shape[0])
     P = np.zeros((n, n))
     P.flat[::n + 1] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
-    T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
-                  [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
     q = np.array(ql)
-    qp = CommandQP(P, q, C[:mi], bu[:mi], C[mi:], bu[mi:],
-                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(meta)], [_selector(n)], np.array(tg),
-                   command_map=T)
-    # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
-    bl, sense = _bounds_and_sense(mi, me)
-    qp.__dict__["stacked"] = (C, bu, bl, sense)
-    qp.__dict__["scale"] = max(max(ql), -min(ql))
-    return qp
+    return NominalParts(P, q, C, bu, mi, meta, WG, tg, max(max(ql), -min(ql)))
 
 
 def check_presses(k: int, mode: str, n_W_d: float) -> None:
@@ -430,7 +449,7 @@ def _selector(n: int) -> Array:
 _SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}
 
 
-def _bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
+def bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
     """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows, b = 0 in every
     command QP) and
     row types, shared per shape (daqp does not write them; tests/test_qp.py)."""
@@ -488,20 +507,28 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
     name = DEFAULT_SOLVER if solver is None else solver
     t0 = time.perf_counter()
     if name == "daqp":
-        x, lam, iters = _solve_daqp(qp)
+        C, bu, bl, sense = qp.stacked
+        asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
+        x, lam, iters = solve_daqp(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp)
     else:
         x, lam, iters = _solve_qpsolvers(qp, name)
     dt = time.perf_counter() - t0
     if x is None:
         return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
-    pr, dr, gap = kkt_residuals(qp, x, lam)
+    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x, dt, iters, tol, qp)
+
+
+def checked(name: str, res: tuple[float, float, float], scale: float, x: Array, dt: float, iters: int | None,
+            tol: float, problem: Any) -> SolverInfo:
+    """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``,
+    relative to ``max(1, scale, |x|_inf)``; a SolverError (with ``problem`` attached) if they do not."""
+    pr, dr, gap = res
     xl = x.tolist()
-    scale = max(1.0, qp.scale, max(xl), -min(xl))
-    info = SolverInfo(name, "optimal", pr, dr, gap, dt, iters)
-    if not (pr <= tol * scale and dr <= tol * scale * 10 and abs(gap) <= tol * scale * scale * 10):
+    sc = max(1.0, scale, max(xl), -min(xl))
+    if not (pr <= tol * sc and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
-                          f"duality gap {gap:.3g} (tolerance {tol:g} x {scale:.3g})", qp)
-    return x, info
+                          f"duality gap {gap:.3g} (tolerance {tol:g} x {sc:.3g})", problem)
+    return SolverInfo(name, "optimal", pr, dr, gap, dt, iters)
 
 
 #: daqp's exit flags below zero (daqp's ``api.h``); -1 (infeasible) is an answer, the others are failures.
@@ -511,20 +538,24 @@ _DAQP_FAILURES = {-2: "the active-set method cycled", -3: "the QP is unbounded b
                   -8: "the problem type is not supported"}
 
 
-def _solve_daqp(qp: CommandQP) -> tuple[Array | None, Array | None, int | None]:
+def solve_daqp(H: Array, f: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc],
+               problem: Any = None) -> tuple[Array | None, Array | None, int | None]:
+    """``min 1/2 x'Hx + f'x`` s.t. ``bl <= C x <= bu`` (rows typed by ``sense``) with daqp, on C-ordered
+    arrays. Returns ``(x, lam, iterations)``, ``(None, None, iterations)`` if infeasible.
+
+    Raises SolverError for any other daqp failure (exit flags in ``_DAQP_FAILURES``) or exception.
+    """
     import daqp
 
-    C, bu, bl, sense = qp.stacked
-    asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
     try:
-        x, _, flag, out = daqp.solve(asc(qp.P), asc(qp.q), C, bu, bl, sense)
+        x, _, flag, out = daqp.solve(H, f, C, bu, bl, sense)
     except Exception as exc:  # backend errors become synth's own
-        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", qp) from exc
+        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", problem) from exc
     if flag > 0:
         return x, out["lam"], out["iterations"]
     if flag == -1:
         return None, None, out["iterations"]
-    raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", qp)
+    raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", problem)
 
 
 def _solve_qpsolvers(qp: CommandQP, name: str) -> tuple[Array | None, Array | None, int | None]:
@@ -568,12 +599,18 @@ def kkt_residuals(qp: CommandQP, x: Array, lam: Array | None) -> tuple[float, fl
     multipliers only the primal residual is computed.
     """
     C, bu, _, _ = qp.stacked
-    mi = qp.G.shape[0]
+    return kkt_arrays(qp.P, qp.q, C, bu, qp.G.shape[0], x, lam)
+
+
+def kkt_arrays(P: Array, q: Array, C: Array, bu: Array, mi: int, x: Array,
+               lam: Array | None) -> tuple[float, float, float]:
+    """:func:`kkt_residuals` for ``min 1/2 x'Px + q'x`` s.t. the first ``mi`` rows of ``C x <= bu``, the
+    others ``C x = bu``."""
     ra = C @ x - bu
     r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
     pr = max([0.0] + r[:mi] + [abs(v) for v in r[mi:]])
     if lam is None:
         return pr, 0.0, 0.0
-    g = qp.P @ x + qp.q + lam @ C
+    g = P @ x + q + lam @ C
     gl = g.tolist()
     return pr, max(max(gl), -min(gl)), sum(map(operator.mul, x.tolist(), gl)) - sum(map(operator.mul, r, lam.tolist()))

@@ -11,6 +11,7 @@ the force split and the push that maximize the smallest normal force, within a p
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -23,11 +24,16 @@ from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import (
     CommandQP,
+    bounds_and_sense,
     build_command_qp,
     build_nominal_qp_t,
     check_presses,
+    checked,
     force_targets,
+    kkt_arrays,
+    nominal_parts,
     reaction_columns,
+    solve_daqp,
     solve_qp,
 )
 from .scenarios import Scenario, perturb_state, vertex_scenarios
@@ -157,21 +163,45 @@ def _forward_predict(state: ContactState, v_c: Array) -> Any:
 
 def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
                      force_weight: float, tol: float, solver: str | None, predict: bool) -> Command:
-    """The plain single-scenario QP command (the control-rate path): one build, one solve."""
+    """The plain single-scenario QP command (the control-rate path): one build, one solve, one KKT check.
+
+    With daqp (the default) the QP goes from :func:`synth.qp.nominal_parts` straight to the solver;
+    other backends get the same QP as a :class:`CommandQP` through :func:`solve_qp`.
+    """
     v_tt, modes = _desired(state, p2, speed, tol)
     K = len(modes)
-    qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
-    targets = qp.targets
-    x, info = solve_qp(qp, solver)
-    if x is None:
-        raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
-    v_c = qp.command(x)
-    v_t = np.array(v_tt)
-    details: dict[str, Any] = {"scenarios": 1, "targets": targets.tolist(), "f_min": [0.0] * K,
-                               "s_min": [0.0] * K, "robust": False, "normal_force_margin": None,
-                               "lam": [x[3:].tolist()]}
+    if solver is None or solver == "daqp":
+        pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
+        mi = pa.mi
+        bl, sense = bounds_and_sense(mi, pa.C.shape[0] - mi)
+        t0 = time.perf_counter()
+        x, lam, iters = solve_daqp(pa.P, pa.q, pa.C, pa.bu, bl, sense, pa)
+        dt = time.perf_counter() - t0
+        if x is None:
+            raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
+        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, pa.bu, mi, x, lam), pa.scale, x, dt, iters, 1e-6, pa)
+        targets, WG = pa.targets, pa.WG
+    else:
+        qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
+        x_, info = solve_qp(qp, solver)
+        if x_ is None:
+            raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
+        x = x_
+        targets = qp.targets.tolist()
+        WG = [tuple(-qp.command_map[:, j]) for j in range(3, qp.n)]  # type: ignore[index]
+    # v_c = v_o - sum_j (B^-1 G)_j lam_j
+    xl = x.tolist()
+    v0, v1, v2 = xl[0], xl[1], xl[2]
+    for w, lj in zip(WG, xl[3:], strict=True):
+        v0 -= w[0] * lj
+        v1 -= w[1] * lj
+        v2 -= w[2] * lj
+    vecs = np.array(((v0, v1, v2), v_tt, (v0 - v_tt[0], v1 - v_tt[1], v2 - v_tt[2])))
+    v_c = vecs[0]
+    details: dict[str, Any] = {"scenarios": 1, "targets": targets, "f_min": [0.0] * K, "s_min": [0.0] * K,
+                               "robust": False, "normal_force_margin": None, "lam": [xl[3:]]}
     predicted = _forward_predict(state, v_c) if predict else None
-    return Command("qp", v_c, v_t, v_c - v_t, modes, predicted, info, details)
+    return Command("qp", v_c, vecs[1], vecs[2], modes, predicted, info, details)
 
 
 def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
