@@ -340,7 +340,7 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[fl
     n, mi, WG = pa.P.shape[0], pa.mi, pa.WG
     T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
                   [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
-    C, bu = pa.C, pa.bu
+    C, bu = pa.C, pa.bu.copy()  # pa.bu is shared between calls (read-only there); the QP's h and b are its own
     qp = CommandQP(pa.P, pa.q, C[:mi], bu[:mi], C[mi:], bu[mi:],
                    [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(pa.meta)], [_selector(n)],
                    np.array(pa.targets), command_map=T)
@@ -360,16 +360,12 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     """
     (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
     contacts = state.contacts
-    K = len(modes)
-    m = K + sum(1 for mo in modes if SLIDING_SENSE[mo] == 0)
-    n = 3 + m
-    zeros = [0.0] * m
-    meta: list[tuple[int, str]] = []
+    tp = _nominal_template(modes)
+    meta = tp.meta
     WG: list[tuple[float, float, float]] = []  # W d per reaction column d
     dn: list[float] = []  # |d| of the normal columns
     ds: list[tuple[float, float, float]] = []
-    A_rows: list[list[float]] = []  # n' . v_o = 0; v_f . v_o = 0 (sticking)
-    G_rows: list[list[float]] = []  # -lam_n <= 0; -sigma v_f . v_o <= 0 (sliding); +-lam_t - mu lam_n <= 0
+    vals: list[float] = []  # the entries of C that depend on the state, in the template's order
     for k, mo in enumerate(modes):
         g = contacts[k].scalars
         sig = SLIDING_SENSE[mo]
@@ -379,27 +375,15 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
         d = (n0 + s * f0, n1 + s * f1, n2 + s * f2)
         Wd = (W00 * d[0] + W01 * d[1] + W02 * d[2], W10 * d[0] + W11 * d[1] + W12 * d[2],
               W20 * d[0] + W21 * d[1] + W22 * d[2])
-        j = len(meta)
-        meta.append((k, "n"))
         WG.append(Wd)
         ds.append(d)
         dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
-        A_rows.append([n0, n1, n2] + zeros)
-        row = [0.0] * n
-        row[3 + j] = -1.0
-        G_rows.append(row)
         if sig != 0:
             check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
-            G_rows.append([-sig * f0, -sig * f1, -sig * f2] + zeros)
+            vals += (n0, n1, n2, -sig * f0, -sig * f1, -sig * f2)
         else:
-            meta.append((k, "t"))
             WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
-            A_rows.append([f0, f1, f2] + zeros)
-            for sgn in (1.0, -1.0):
-                row = [0.0] * n
-                row[4 + j] = sgn
-                row[3 + j] = -g.mu
-                G_rows.append(row)
+            vals += (n0, n1, n2, f0, f1, f2, -g.mu, -g.mu)
     if targets is None:
         bet = beta if len(modes) == 2 else (1.0,) * len(modes)
         w0 = w1 = w2 = 0.0
@@ -418,13 +402,55 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     ws = push * push * force_weight
     cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
     ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
-    mi = len(G_rows)
-    C = np.array(G_rows + A_rows)
-    bu = np.zeros(C.shape[0])
-    P = np.zeros((n, n))
-    P.flat[::n + 1] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
+    mi = tp.mi
+    C = tp.C.copy()
+    C.flat[tp.var] = vals
+    P = tp.P.copy()
+    P.flat[tp.diag] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
     q = np.array(ql)
+    bu = tp.bu
     return NominalParts(P, q, C, bu, mi, meta, WG, tg, max(max(ql), -min(ql)))
+
+
+class _NominalTemplate(NamedTuple):
+    """What the nominal QP's arrays share for one tuple of modes: the columns, the constant entries of ``C``
+    (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), where the state's entries go, and ``P``'s diagonal."""
+
+    meta: list[tuple[int, str]]
+    mi: int
+    C: Array
+    var: NDArray[np.intp]
+    P: Array
+    diag: NDArray[np.intp]
+    bu: Array
+
+
+@functools.lru_cache(maxsize=64)
+def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
+    """Rows of ``C``: per contact, ``-lam_n <= 0`` then ``-sigma v_f . v_o <= 0`` (sliding) or
+    ``+-lam_t - mu lam_n <= 0`` (sticking), for every contact; then ``n' . v_o = 0`` and ``v_f . v_o = 0``
+    (sticking). The state's entries are listed per contact as ``n'``, then ``-sigma v_f`` (sliding) or
+    ``v_f, -mu, -mu`` (sticking), matching :func:`nominal_parts`."""
+    meta = [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
+    n = 3 + len(meta)
+    mi = sum(2 if SLIDING_SENSE[mo] != 0 else 3 for mo in modes)
+    me = sum(1 if SLIDING_SENSE[mo] != 0 else 2 for mo in modes)
+    C = np.zeros((mi + me, n))
+    var: list[int] = []
+    g_row, a_row, j = 0, mi, 0
+    for mo in modes:
+        C[g_row, 3 + j] = -1.0
+        var += [a_row * n, a_row * n + 1, a_row * n + 2]  # n'
+        if SLIDING_SENSE[mo] != 0:
+            var += [(g_row + 1) * n, (g_row + 1) * n + 1, (g_row + 1) * n + 2]  # -sigma v_f
+            g_row, a_row, j = g_row + 2, a_row + 1, j + 1
+        else:
+            var += [(a_row + 1) * n, (a_row + 1) * n + 1, (a_row + 1) * n + 2]  # v_f
+            C[g_row + 1, 4 + j], C[g_row + 2, 4 + j] = 1.0, -1.0
+            var += [(g_row + 1) * n + 3 + j, (g_row + 2) * n + 3 + j]  # -mu on lam_n
+            g_row, a_row, j = g_row + 3, a_row + 2, j + 2
+    return _NominalTemplate(meta, mi, C, np.array(var, dtype=np.intp), np.zeros((n, n)),
+                            np.arange(n) * (n + 1), np.zeros(mi + me))
 
 
 def check_presses(k: int, mode: str, n_W_d: float) -> None:

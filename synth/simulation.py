@@ -149,35 +149,43 @@ def penetration_depth(problem: Problem, pose: Pose) -> float:
 def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
     """Newton projection of ``p = (x, y, q)`` onto ``g_k = 0`` for the given contacts: minimum-norm
     steps ``dp = -J^T (J J^T)^-1 g`` with ``J`` the rows ``n'_k`` (least squares when ``J J^T`` is
-    singular)."""
+    singular).
+
+    Stops when the gaps are below ``1e-13 size``, or right after a step shorter than ``1e-9 size``:
+    the gaps are smooth, so Newton's next residual is of order ``|dp|^2 / size`` (below ``1e-18 size``).
+    """
     rho = problem.rho
+    size = problem.size
     x, y, q = float(p[0]), float(p[1]), float(p[2])
     for _ in range(8):
         gn = [gap_and_normal(problem, s, x, y, q / rho) for s in specs]
         gaps = [g for g, _ in gn]
-        if max(abs(v) for v in gaps) <= 1e-13 * problem.size:
+        if max(abs(v) for v in gaps) <= 1e-13 * size:
             break
         J = [a for _, a in gn]
+        dp: tuple[float, float, float] | None = None
         if len(J) == 1:
             a = J[0]
             s_ = gaps[0] / (a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-            x, y, q = x - s_ * a[0], y - s_ * a[1], q - s_ * a[2]
-            continue
-        if len(J) == 2:
-            a, b = J
-            m11 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
-            m12 = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-            m22 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
-            det = m11 * m22 - m12 * m12
-            if det > 1e-12 * m11 * m22:
-                u = (m22 * gaps[0] - m12 * gaps[1]) / det
-                w = (m11 * gaps[1] - m12 * gaps[0]) / det
-                x -= u * a[0] + w * b[0]
-                y -= u * a[1] + w * b[1]
-                q -= u * a[2] + w * b[2]
-                continue
-        d = np.linalg.lstsq(np.array(J), np.array(gaps), rcond=None)[0]
-        x, y, q = x - float(d[0]), y - float(d[1]), q - float(d[2])
+            dp = (s_ * a[0], s_ * a[1], s_ * a[2])
+        else:
+            if len(J) == 2:
+                a, b = J
+                m11 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+                m12 = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+                m22 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+                det = m11 * m22 - m12 * m12
+                if det > 1e-12 * m11 * m22:
+                    u = (m22 * gaps[0] - m12 * gaps[1]) / det
+                    w = (m11 * gaps[1] - m12 * gaps[0]) / det
+                    dp = (u * a[0] + w * b[0], u * a[1] + w * b[1], u * a[2] + w * b[2])
+            if dp is None:
+                d = np.linalg.lstsq(np.array(J), np.array(gaps), rcond=None)[0]
+                dp = (float(d[0]), float(d[1]), float(d[2]))
+        assert dp is not None
+        x, y, q = x - dp[0], y - dp[1], q - dp[2]
+        if max(abs(dp[0]), abs(dp[1]), abs(dp[2])) <= 1e-9 * size:
+            break
     return np.array((x, y, q))
 
 
