@@ -313,6 +313,9 @@ def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, ta
     ``|v_o - v_t|^2 + sum_j c_j (lam_j - lam*_j)^2``, the constraints involve ``v_o`` or ``lam``
     alone, and ``B`` only enters the command ``v_c = command_map @ y = v_o - W G lam``: a build of a
     few lists at control rate.
+
+    Raises IllPosedError (see :func:`check_presses`) for a sliding contact whose reaction does not
+    press it, where the QP would be meaningless (:func:`build_command_qp` leaves that check to its caller).
     """
     return build_nominal_qp_t(state, modes, (float(v_t[0]), float(v_t[1]), float(v_t[2])), push=push,
                               force_weight=force_weight, targets=targets.tolist())

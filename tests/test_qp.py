@@ -33,7 +33,10 @@ def _qps(sc, seed, stick=False):  # noqa: ANN001, ANN202
     modes = ("stick",) * len(state.contacts) if stick else desired_modes(state.contacts, v_t)
     tg = force_targets(state, modes, 0.7, (1.0, 0.6)[:len(modes)] if len(modes) == 2 else (1.0,))
     general = build_command_qp([state], modes, v_t, tg, push=0.7)
-    nominal = build_nominal_qp(state, modes, v_t, tg, push=0.7)
+    try:
+        nominal = build_nominal_qp(state, modes, v_t, tg, push=0.7)
+    except IllPosedError:  # a sliding reaction that does not press its contact (checked by this builder only)
+        assume(False)
     return general, nominal, rng
 
 
