@@ -147,8 +147,7 @@ class Polygon:
     def transformed(self, x: float, y: float, phi: float) -> Array:
         """Vertices mapped by the pose ``(x, y, phi)``: ``p + R(phi) v``, shape ``(n, 2)``."""
         c, s = math.cos(phi), math.sin(phi)
-        v = self.vertices
-        return np.column_stack((x + c * v[:, 0] - s * v[:, 1], y + s * v[:, 0] + c * v[:, 1]))
+        return self.vertices @ np.array(((c, s), (-s, c))) + np.array((x, y))  # rows: R v
 
 
 def polygon_defects(vertices: Array, tol: float) -> list[str]:
@@ -294,8 +293,7 @@ def deepest_inside(arrays: DepthArrays, pts: Array) -> float:
 def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:
     """Points ``pts`` (shape (k, 2), in {W}) in the frame of pose ``(x, y, phi)``: ``R(phi)^T (p - (x, y))``."""
     c, s = math.cos(phi), math.sin(phi)
-    dx, dy = pts[:, 0] - x, pts[:, 1] - y
-    return np.column_stack((c * dx + s * dy, c * dy - s * dx))
+    return (pts - np.array((x, y))) @ np.array(((c, -s), (s, c)))  # rows: R^T (p - t)
 
 
 def _edge_arrays(poly: Array) -> tuple[Array, Array, Array]:
@@ -309,7 +307,7 @@ def _inside(arrays: DepthArrays, pts: Array) -> NDArray[np.bool_]:
     px, py = pts[:, 0:1], pts[:, 1:2]
     crosses = (ay > py) != (by > py)
     xint = ax + (py - ay) * inv_slope
-    return np.count_nonzero(crosses & (xint > px), axis=1) % 2 == 1
+    return (crosses & (xint > px)).sum(axis=1) % 2 == 1
 
 
 def _boundary_distance(arrays: DepthArrays, pts: Array) -> Array:
