@@ -285,6 +285,8 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
                           force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
                           predict: bool = True, require_unique: bool = True) -> Command:
     """QP command at a prepared contact state (see :func:`synthesize`)."""
+    if uncertainty is None and not maximize_margin and len(state.contacts) == 1:  # the control-rate case
+        return _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, predict)
     if maximize_margin is None and (len(state.contacts) != 2 or (uncertainty is not None and
                                                                   len(vertex_scenarios(uncertainty, 2)) > 1)):
         maximize_margin = False  # the plain QP (robust two-contact problems maximize the margin anyway)
