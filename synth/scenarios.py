@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import ContactGeometry
+from .contact import ContactGeometry, ContactScalars
 from .problem import Uncertainty
 from .state import ContactState
 
@@ -43,17 +43,26 @@ def perturb_contact(g: ContactGeometry, theta: float, delta: float, mu: float | 
     and friction ``mu`` (``None`` keeps it)."""
     if theta == 0.0 and delta == 0.0 and mu is None:
         return g
+    k = g.scalars
     c, s = math.cos(theta), math.sin(theta)
-    n = np.array([c * g.n[0] - s * g.n[1], s * g.n[0] + c * g.n[1]])
-    cp = g.c + delta * g.t
-    p = g.c + g.r
-    return replace(g, n=n, psi=math.atan2(n[1], n[0]), c=cp, r=p - cp, mu=g.mu if mu is None else mu)
+    nx, ny = c * k.nx - s * k.ny, s * k.nx + c * k.ny
+    cx, cy = k.cx + delta * k.ny, k.cy - delta * k.nx  # along the nominal tangent (n_y, -n_x)
+    px, py = k.cx + k.rx, k.cy + k.ry  # the reference point, unchanged
+    rx, ry = px - cx, py - cy
+    m = k.mu if mu is None else float(mu)
+    out = ContactGeometry(g.type, np.array((nx, ny)), math.atan2(ny, nx), g.D, g.gap, np.array((cx, cy)),
+                          np.array((rx, ry)), g.edge_param, g.edge_length, g.rho, m)
+    out.__dict__["scalars"] = ContactScalars(nx, ny, rx, ry, cx, cy, k.rho, m, nx * ry - ny * rx, nx * rx + ny * ry)
+    return out
 
 
 def perturb_state(state: ContactState, sc: Scenario) -> ContactState:
     """The contact state under scenario ``sc``."""
     gs = tuple(perturb_contact(g, sc.theta[k], sc.delta[k], sc.mu) for k, g in enumerate(state.contacts))
-    return replace(state, contacts=gs)
+    out = ContactState(gs, state.damping, state.pose, state.rho)
+    if "W" in state.__dict__:
+        out.__dict__["W"] = state.W  # same damping
+    return out
 
 
 def vertex_scenarios(u: Uncertainty | None, n_contacts: int) -> list[Scenario]:
