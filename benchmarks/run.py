@@ -22,7 +22,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from synth import load_problem  # noqa: E402
+from synth import Uncertainty, load_problem  # noqa: E402
 from synth.batch import ContactArrays, synthesize_many  # noqa: E402
 from synth.closed_form import closed_form_from_state  # noqa: E402
 from synth.command import desired_modes, desired_velocity  # noqa: E402
@@ -86,6 +86,19 @@ def main() -> None:
 
     row("QP, 2 contacts, 4 scenarios (build + solve)", *timeit(qp4, n))
 
+    # the whole robust synthesis a user gets from synthesize(): 1 + 4 vertex scenarios (normal angles), the
+    # margin-maximizing QP pair with the push budget, and a forward-model uniqueness check per scenario
+    u4 = Uncertainty(None, 0.01, 0.0)
+
+    def robust2() -> object:
+        return synthesize_from_state(s2, two.p2, speed=c2.speed, push=c2.push, beta=c2.beta, uncertainty=u4,
+                                     predict=False)
+
+    row("synthesize, 2 contacts, 1 + 4 scenarios (margins, uniqueness)", *timeit(robust2, max(30, n // 10)))
+    row("synthesize, 2 contacts, nominal (with the ambiguity check)",
+        *timeit(lambda: synthesize_from_state(s2, two.p2, speed=c2.speed, push=c2.push, beta=c2.beta,
+                                              predict=False), n // 3))
+
     ref2 = timeit(lambda: predict(fresh(s2), np.array([0.1, -1.0, 0.0]), method="reference"), n // 3)
     row("forward model, 2 contacts, new state: reference", *ref2)
     row("forward model, 2 contacts, new state", *timeit(lambda: predict(fresh(s2), np.array([0.1, -1.0, 0.0])), n),
@@ -94,14 +107,16 @@ def main() -> None:
     row("forward model, 1 contact, new state", *timeit(lambda: predict(fresh(s1), np.array([0.5, -1.0, 0.0])), n),
         "reference path", ref1[0])
 
-    for name, pr in (("1 contact", one), ("2 contacts", two)):
+    for name, pr, method in (("1 contact", one, "closed-form"), ("2 contacts", two, "closed-form"),
+                             ("1 contact", one, "qp"), ("2 contacts", two, "qp")):
         ts = []
         for _ in range(5 if n < 1000 else 20):
             t0 = time.perf_counter_ns()
-            res = simulate(pr, "closed-form")
+            res = simulate(pr, method)
             ts.append((time.perf_counter_ns() - t0) / 1e3 / max(1, len(res.steps)))
         ts.sort()
-        row(f"closed-loop step ({name}, closed form; {len(res.steps)} steps)", statistics.median(ts),
+        label = "closed form" if method == "closed-form" else "QP"
+        row(f"closed-loop step ({name}, {label}; {len(res.steps)} steps)", statistics.median(ts),
             ts[int(0.9 * (len(ts) - 1))])
 
     N = 200_000

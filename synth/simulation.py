@@ -234,6 +234,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         raise ValueError(f"method must be 'closed-form', 'qp' or 'constant', got {method!r}")
     if method == "constant" and v_c is None:
         raise ValueError("method='constant' needs v_c")
+    if method == "qp":
+        from .synthesis import synthesize_from_state
     model = problem
     world = problem if plant is None else plant
     size = problem.size
@@ -247,6 +249,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     goal_tol = 1e-3 * size if goal_tol is None else goal_tol
     p2t = p2.tolist()
     desired = list(problem.contacts)
+    W_damp: Array = np.asarray(np.linalg.inv(problem.damping), dtype=float)  # B^-1, shared by every step
     desired_keys = {c.key() for c in desired}
     mu_of = {c.key(): c.mu for c in world.contacts}  # the true friction of each listed contact
     tol = problem.tol
@@ -279,13 +282,14 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 reason, message = "lost-contact", f"desired contact(s) {names} lost at step {i}"
                 break
             active = tuple(found)
-            state = ContactState(tuple(contact_geometry(world, c, pose) for c in active), problem.damping,
-                                 pose, problem.rho)
+            state = ContactState.with_inverse(tuple(contact_geometry(world, c, pose) for c in active),
+                                              problem.damping, pose, problem.rho, W_damp)
             if world is model and list(active) == desired:
                 dstate = state  # the model's desired contacts are the plant's active ones
             else:
-                dstate = ContactState(tuple(contact_geometry(model, c, pose) for c in desired), problem.damping,
-                                      pose, problem.rho)
+                dstate = ContactState.with_inverse(tuple(contact_geometry(model, c, pose) for c in desired),
+                                                   problem.damping, pose, problem.rho, W_damp)
+            pred = None
             try:
                 if method == "constant":
                     assert v_c is not None
@@ -296,16 +300,17 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                                                predict=False)
                     u, dmodes = c.v_c, c.desired_modes
                 else:
-                    from .synthesis import synthesize_from_state
-
+                    # the QP's own forward check (two contacts) is the prediction when it saw the plant's state
                     c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
                                               uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,
-                                              predict=False)
+                                              predict=dstate is state)
                     u, dmodes = c.v_c, c.desired_modes
+                    pred = c.predicted
             except (IllPosedError, InfeasibleError, SolverError) as exc:
                 reason, message = "ill-posed", f"no command at step {i}: {exc}"
                 break
-            pred = predict(state, u)
+            if pred is None:
+                pred = predict(state, u)
             if not pred.solutions:
                 reason, message = "no-solution", f"the forward model has no solution at step {i}"
                 break

@@ -35,6 +35,14 @@ class ContactState:
     pose: Pose
     rho: float
 
+    @classmethod
+    def with_inverse(cls, contacts: tuple[ContactGeometry, ...], damping: Array, pose: Pose, rho: float,
+                     W: Array) -> ContactState:
+        """A state whose ``B^-1`` is already known (``W``, e.g. computed once per simulation)."""
+        out = cls(contacts, damping, pose, rho)
+        out.__dict__["W"] = W
+        return out
+
     @cached_property
     def W(self) -> Array:
         """``B^-1``, shape ``(3, 3)`` (computed once per state)."""
