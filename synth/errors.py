@@ -31,7 +31,8 @@ class ProblemFileError(SynthError, ValueError):
         self.field = field
         self.reason = reason
         where = f"{path}: {field}" if field else path
-        super().__init__(f"{where}: {reason}")
+        # "mu = nan must be finite" reads as one phrase; other reasons follow a colon
+        super().__init__(f"{where} {reason}" if field and reason.startswith("= ") else f"{where}: {reason}")
 
 
 class InputError(SynthError, ValueError):

@@ -75,7 +75,8 @@ BAD_CASES: dict[str, tuple[str | None, str]] = {
 
 def _pattern(stem: str) -> str:
     field, reason = BAD_CASES[stem]
-    where = f"{stem}.toml: " + (f"{field}: " if field is not None else "")
+    sep = " " if reason.startswith("= ") else ": "  # "field = value must ...", else "field: reason"
+    where = f"{stem}.toml: " + (f"{field}{sep}" if field is not None else "")
     return re.escape(where) + reason
 
 

@@ -107,7 +107,8 @@ def test_bad_task_files_give_specific_errors(name):
     err = info.value
     assert (err.path, err.field) == (path, field)
     assert reason in err.reason
-    assert str(err).startswith(f"{path}: {field}: ")
+    sep = " " if err.reason.startswith("= ") else ": "  # "field = value must ...", else "field: reason"
+    assert str(err).startswith(f"{path}: {field}{sep}")
 
 
 def test_every_bad_task_file_is_listed():
