@@ -1,4 +1,4 @@
-"""Pictures: contact situations and simulated paths in the physical plane (matplotlib, Agg).
+"""Pictures: contact situations and simulated paths in the physical plane (matplotlib, without pyplot).
 
 Imported lazily: ``import synth`` does not import matplotlib.
 """
@@ -17,13 +17,13 @@ if TYPE_CHECKING:
     from .simulation import SimulationResult
 
 
-def _mpl() -> Any:
-    import matplotlib
+def subplots(ncols: int = 1, *, figsize: tuple[float, float], dpi: int = 110) -> tuple[Any, Any]:
+    """A figure with ``ncols`` axes, built with ``matplotlib.figure.Figure``: no pyplot, so neither the
+    session's backend nor pyplot's figure list is touched (the figure is freed with its last reference)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize, dpi=dpi)
+    return fig, fig.subplots(1, ncols) if ncols > 1 else fig.add_subplot()
 
 
 def _draw_scene(ax: Any, problem: Problem) -> None:
@@ -56,10 +56,9 @@ def draw_contact_situation(problem: Problem, path: str | Path | None = None, *, 
 
     Saves to ``path`` (PNG or SVG) when given; returns the figure.
     """
-    plt = _mpl()
     fig = None
     if ax is None:
-        fig, ax = plt.subplots(figsize=(5, 4), dpi=110)
+        fig, ax = subplots(figsize=(5, 4))
     pose = problem.start if pose is None else pose
     _draw_scene(ax, problem)
     _draw_mobile(ax, problem, pose, facecolor="#9ecae1", edgecolor="#08519c", lw=1.2)
@@ -80,7 +79,6 @@ def draw_contact_situation(problem: Problem, path: str | Path | None = None, *, 
     if fig is not None and path is not None:
         fig.tight_layout()
         fig.savefig(path)
-        plt.close(fig)
     return fig
 
 
@@ -88,10 +86,9 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
                     ax: Any = None, n_poses: int = 8) -> Any:
     """Fixed polygons, the mobile polygon at poses along the path, the reference-point path and the
     contact forces. Saves to ``path`` (PNG or SVG) when given; returns the figure."""
-    plt = _mpl()
     fig = None
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+        fig, ax = subplots(figsize=(6, 4.5))
     _draw_scene(ax, problem)
     steps = result.steps
     poses = [s.pose for s in steps] + [result.final_pose]
@@ -124,7 +121,6 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     if fig is not None and path is not None:
         fig.tight_layout()
         fig.savefig(path)
-        plt.close(fig)
     return fig
 
 
@@ -153,20 +149,18 @@ def draw_command_arrows(ax: Any, problem: Problem, commands: list[tuple[str, Any
 
 
 def figure_png(fig: Any, *, dpi: int | None = None, tight: bool = False) -> bytes:
-    """A one-axes figure as PNG bytes (no software metadata); closes the figure.
+    """A one-axes figure as PNG bytes (no software metadata).
 
     Fixed margins by default (``tight=True``: ``tight_layout``, about twice as slow).
     """
     import io
 
-    plt = _mpl()
     buf = io.BytesIO()
     if tight:
         fig.tight_layout()
     else:
         fig.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.92)
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    plt.close(fig)
     return buf.getvalue()
 
 

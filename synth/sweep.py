@@ -359,10 +359,9 @@ def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list
 
 def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
     """Success rate against the uncertainty scale per method, with Wilson 95% error bars."""
-    from .plot import _mpl
+    from .plot import subplots
 
-    plt = _mpl()
-    fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=110)
+    fig, ax = subplots(figsize=(5.5, 3.8))
     for j, m in enumerate(res.methods):
         xs, ys, lo, hi = [], [], [], []
         for s in res.scales:
@@ -385,16 +384,14 @@ def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
-        plt.close(fig)
     return fig
 
 
 def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
     """Histograms of the smallest normal force over the run, the final error and the control steps."""
-    from .plot import _mpl
+    from .plot import subplots
 
-    plt = _mpl()
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), dpi=110)
+    fig, axes = subplots(3, figsize=(11, 3.4))
     keys = [("min_normal_force", "smallest normal force of a desired contact"),
             ("final_error", "final distance to the (last step's) goal"), ("control_steps", "control steps")]
     for m in res.methods:
@@ -410,7 +407,6 @@ def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
-        plt.close(fig)
     return fig
 
 

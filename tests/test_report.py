@@ -318,3 +318,16 @@ def test_relative_difference_is_nan_safe():
 
     assert num(math.nan) == "-" and num(-0.0) == "0" and num(math.inf) == "inf"
     assert pct(0.25) == "25\u00a0%" and pct(math.nan) == "-"
+
+
+def test_drawing_leaves_the_session_backend_and_pyplot_alone():
+    """plot.py draws on bare Figures: the user's backend is not switched and no pyplot figure is left open."""
+    code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt\n"
+            "import synth, synth.plot as p\n"
+            "pr = synth.load_problem('problems/box-on-table.toml')\n"
+            "fig = p.draw_contact_situation(pr)\n"
+            "assert fig.axes and matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
+            "assert plt.get_fignums() == [], plt.get_fignums()\n"
+            "p.figure_png(fig)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert out.returncode == 0, out.stderr
