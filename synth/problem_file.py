@@ -163,13 +163,14 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     command = _command(rd, top.get("command", {}))
 
     tol = 1e-6 * mobile.diameter
-    world = mobile.transformed(start.x, start.y, start.phi)
-    for i, f in enumerate(fixed):
-        why = penetration(world, f.vertices, tol)
-        if why is not None:
-            why = why.replace("the first", "the mobile polygon").replace("the second", f"fixed[{i}]")
-            raise rd.fail("start", f"the mobile polygon overlaps fixed[{i}] at the start ({why}); "
-                          "move the start so that the polygons only touch")
+    for where, pose in (("start", start), ("goal", goal)):
+        world = mobile.transformed(pose.x, pose.y, pose.phi)
+        for i, f in enumerate(fixed):
+            why = penetration(world, f.vertices, tol)
+            if why is not None:
+                why = why.replace("the first", "the mobile polygon").replace("the second", f"fixed[{i}]")
+                raise rd.fail(where, f"the mobile polygon overlaps fixed[{i}] at the {where} ({why}); "
+                              f"move the {where} so that the polygons only touch")
 
     raw_contacts = top.get("contacts", [])
     if not isinstance(raw_contacts, list):

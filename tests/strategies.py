@@ -19,10 +19,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from hypothesis import assume
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from synth import ContactSpec, Problem, make_problem
+from synth.polygon import penetration
 
 Array = NDArray[np.float64]
 
@@ -219,13 +221,20 @@ def scenarios(draw: st.DrawFn, kinds: Sequence[str] | None = None, n_contacts: i
             placed = place(poly, poly[m], c, cone_direction(poly, m, lam), -outward(a, b))
             contacts.append({"type": "A", "mobile_edge": k, "fixed": i, "fixed_vertex": m})
         fixed.append(placed.tolist())
+    gx, gy, gphi = draw(st.floats(0.2, 1.0)), draw(st.floats(-1, 1)), draw(st.floats(-0.5, 0.5))
+    # the goal must not overlap a fixed polygon (make_problem checks it): try the drawn offset, then its mirror
+    for sgn in (1.0, -1.0):
+        goal_world = mobile @ rot(phi + sgn * gphi).T + np.array([x + sgn * gx, y + sgn * gy])
+        if all(penetration(goal_world, np.array(f), 1e-6 * 2.0) is None for f in fixed):
+            break
+    else:
+        assume(False)
     data: dict[str, Any] = {
         "mu": draw(st.floats(0.0, 1.2)) if mu is None else mu,
         "mobile": {"vertices": mobile.tolist()},
         "fixed": [{"vertices": f} for f in fixed],
         "start": {"x": x, "y": y, "phi": phi},
-        "goal": {"x": x + draw(st.floats(0.2, 1.0)), "y": y + draw(st.floats(-1, 1)),
-                 "phi": phi + draw(st.floats(-0.5, 0.5))},
+        "goal": {"x": x + sgn * gx, "y": y + sgn * gy, "phi": phi + sgn * gphi},
         "contacts": contacts,
     }
     r = draw(st.one_of(st.none(), st.floats(0.3, 3.0))) if rho is None else rho

@@ -28,7 +28,7 @@ def corner_on_table(goal: tuple[float, float, float], mu: float = 0.3, phi: floa
 
 def test_pivot_goal_gives_pure_rotation_about_contact_point():
     """A goal reached by rotating rigidly about the contact point gives v_t along t_r (eq. 12 erratum)."""
-    pr0 = corner_on_table((0.0, 0.0, 0.0))
+    pr0 = corner_on_table((0.0, 2.0, 0.0))
     g = contact_state(pr0).contacts[0]
     alpha = 0.2
     p2xy = g.c + rot(alpha) @ g.r
@@ -43,7 +43,7 @@ def test_pivot_goal_gives_pure_rotation_about_contact_point():
 
 def test_slide_goal_gives_pure_sliding():
     """A goal reached by translating along the table gives v_t along t_s."""
-    pr0 = corner_on_table((0.0, 0.0, 0.0))
+    pr0 = corner_on_table((0.0, 2.0, 0.0))
     s = pr0.start
     pr = corner_on_table((s.x + 0.7, s.y, s.phi))
     st = contact_state(pr)
@@ -92,7 +92,7 @@ def test_two_contact_command_moves_forward_model_along_c_edge(sc):
 
 def test_printed_cone_changes_the_motion_when_n_q_nonzero():
     """The printed cone (from n_hat) leaves the forward model off v_t when n_q != 0; the corrected one does not."""
-    pr0 = corner_on_table((0.0, 0.0, 0.0), mu=0.6)
+    pr0 = corner_on_table((0.0, 2.0, 0.0), mu=0.6)
     s = pr0.start
     pr = corner_on_table((s.x + 0.7, s.y, s.phi), mu=0.6)
     st = contact_state(pr)
@@ -122,7 +122,7 @@ def test_box_on_table_matches_hand_computation():
 
 def test_start_at_goal_is_ill_posed():
     """A start already at the goal raises IllPosedError naming the reason."""
-    pr = corner_on_table((0.0, 0.0, 0.0))
+    pr = corner_on_table((0.0, 2.0, 0.0))
     s = pr.start
     pr = corner_on_table((s.x, s.y, s.phi))
     with pytest.raises(IllPosedError, match="already at the goal"):
@@ -157,7 +157,7 @@ def test_degenerate_c_edge_is_ill_posed():
 
 def test_prediction_is_attached():
     """Every closed-form command carries its forward-model prediction."""
-    pr = corner_on_table((1.0, 0.3, 0.3))
+    pr = corner_on_table((1.0, 0.5, 0.3))
     cmd = closed_form_command(pr)
     assert cmd.predicted is not None and cmd.predicted.status in ("unique", "ambiguous", "none")
     assert predict(contact_state(pr), cmd.v_c).status == cmd.predicted.status

@@ -43,6 +43,8 @@ BAD_CASES: dict[str, tuple[str | None, str]] = {
     "mobile-overlaps-fixed": ("start", r"the mobile polygon overlaps fixed\[0\] at the start \(edge \d of the "
                               r"mobile polygon crosses edge 2 of fixed\[0\]\); move the start"),
     "mobile-flush-inside-fixed": ("start", r"the mobile polygon overlaps fixed\[0\] at the start"),
+    "goal-overlaps-fixed": ("goal", r"the mobile polygon overlaps fixed\[0\] at the goal \(edge \d of the "
+                            r"mobile polygon crosses edge 2 of fixed\[0\]\); move the goal"),
     "mu-negative": ("mu", r"= -0\.1 must be >= 0"),
     "mu-nan": ("mu", r"= nan must be finite"),
     "rho-zero": ("rho", r"= 0\.0 must be > 0"),
