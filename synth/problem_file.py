@@ -28,16 +28,18 @@ COMMAND_KEYS = {"speed", "push", "beta"}
 UNCERTAINTY_KEYS = {"mu", "normal_angle", "position"}
 
 
-class _Reader:
+class FieldReader:
     """Typed access to the parsed TOML with messages that name the file and field."""
 
     def __init__(self, path: str) -> None:
         self.path = path
 
     def fail(self, field: str, reason: str) -> ProblemFileError:
+        """The error for ``field`` (dotted path) with ``reason``."""
         return ProblemFileError(self.path, field, reason)
 
     def table(self, value: Any, field: str, allowed: set[str]) -> dict[str, Any]:
+        """``value`` as a table whose keys are all in ``allowed``."""
         if not isinstance(value, dict):
             raise self.fail(field, f"must be a table, got {type(value).__name__} {value!r}")
         unknown = sorted(set(value) - allowed)
@@ -47,6 +49,7 @@ class _Reader:
         return value
 
     def number(self, value: Any, field: str) -> float:
+        """``value`` as a finite number."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(field, f"must be a number, got {type(value).__name__} {value!r}")
         if not math.isfinite(value):
@@ -54,28 +57,33 @@ class _Reader:
         return float(value)
 
     def positive(self, value: Any, field: str) -> float:
+        """``value`` as a number > 0."""
         x = self.number(value, field)
         if x <= 0:
             raise self.fail(field, f"= {x!r} must be > 0")
         return x
 
     def nonnegative(self, value: Any, field: str) -> float:
+        """``value`` as a number >= 0."""
         x = self.number(value, field)
         if x < 0:
             raise self.fail(field, f"= {x!r} must be >= 0")
         return x
 
     def integer(self, value: Any, field: str) -> int:
+        """``value`` as an integer (an index; booleans are refused)."""
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(field, f"must be an integer index, got {type(value).__name__} {value!r}")
         return value
 
     def required(self, table: dict[str, Any], key: str, field: str) -> Any:
+        """``table[key]``, or the error that it is missing."""
         if key not in table:
             raise self.fail(f"{field}.{key}" if field else key, "is missing (required)")
         return table[key]
 
     def vertices(self, value: Any, field: str, tol_abs: float = 0.0) -> Polygon:
+        """``value`` as a valid counter-clockwise simple polygon (see :func:`synth.polygon.polygon_defects`)."""
         if not isinstance(value, list) or len(value) < 3:
             raise self.fail(field, f"must be a list of at least 3 [x, y] pairs, got {value!r}")
         pts = []
@@ -91,6 +99,7 @@ class _Reader:
         return Polygon(arr)
 
     def pose(self, value: Any, field: str) -> Pose:
+        """``value`` as a pose table ``{x, y, phi}`` (``phi`` defaults to 0)."""
         t = self.table(value, field, POSE_KEYS)
         return Pose(self.number(self.required(t, "x", field), f"{field}.x"),
                     self.number(self.required(t, "y", field), f"{field}.y"),
@@ -135,7 +144,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     """Validate problem data (the parsed TOML as a dict) and build a :class:`Problem`."""
-    rd = _Reader(path)
+    rd = FieldReader(path)
     top = rd.table(data, "", TOP_KEYS)
     name = top.get("name", Path(path).stem if path != "<data>" else "")
     if not isinstance(name, str):
@@ -160,7 +169,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     damping = _damping(rd, top.get("damping", 1.0))
     start = rd.pose(rd.required(top, "start", ""), "start")
     goal = rd.pose(rd.required(top, "goal", ""), "goal")
-    command = _command(rd, top.get("command", {}))
+    command = read_command(rd, top.get("command", {}))
 
     tol = 1e-6 * mobile.diameter
     for where, pose in (("start", start), ("goal", goal)):
@@ -175,7 +184,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     raw_contacts = top.get("contacts", [])
     if not isinstance(raw_contacts, list):
         raise rd.fail("contacts", "must be an array of [[contacts]] tables")
-    contacts = tuple(_contact(rd, c, i, mu, mobile, fixed) for i, c in enumerate(raw_contacts))
+    contacts = tuple(read_contact(rd, c, i, mu, mobile, fixed) for i, c in enumerate(raw_contacts))
     keys = [c.key() for c in contacts]
     for i, k in enumerate(keys):
         if k in keys[:i]:
@@ -207,7 +216,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     return problem
 
 
-def _damping(rd: _Reader, value: Any) -> np.ndarray:
+def _damping(rd: FieldReader, value: Any) -> np.ndarray:
     if isinstance(value, list):
         if len(value) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in value):
             raise rd.fail("damping", f"must be a number b (B = b I) or a 3x3 list of numbers, got {value!r}")
@@ -228,7 +237,8 @@ def _damping(rd: _Reader, value: Any) -> np.ndarray:
     return B
 
 
-def _command(rd: _Reader, value: Any) -> CommandSpec:
+def read_command(rd: FieldReader, value: Any) -> CommandSpec:
+    """The ``[command]`` table: speed, push and beta, validated."""
     t = rd.table(value, "command", COMMAND_KEYS)
     speed = rd.positive(t.get("speed", 1.0), "command.speed")
     push = rd.positive(t.get("push", 1.0), "command.push")
@@ -239,7 +249,9 @@ def _command(rd: _Reader, value: Any) -> CommandSpec:
     return CommandSpec(speed, push, beta)
 
 
-def _contact(rd: _Reader, value: Any, i: int, mu: float, mobile: Polygon, fixed: list[Polygon]) -> ContactSpec:
+def read_contact(rd: FieldReader, value: Any, i: int, mu: float, mobile: Polygon,
+                 fixed: list[Polygon]) -> ContactSpec:
+    """Contact table ``contacts[i]``, its indices checked against ``mobile`` and ``fixed``."""
     field = f"contacts[{i}]"
     if not isinstance(value, dict):
         raise rd.fail(field, "must be a table")
@@ -274,7 +286,7 @@ def _contact(rd: _Reader, value: Any, i: int, mu: float, mobile: Polygon, fixed:
     return ContactSpec(kind, mi, f, fi, cmu)
 
 
-def _uncertainty(rd: _Reader, value: Any, mu: float, contacts: tuple[ContactSpec, ...]) -> Uncertainty:
+def _uncertainty(rd: FieldReader, value: Any, mu: float, contacts: tuple[ContactSpec, ...]) -> Uncertainty:
     t = rd.table(value, "uncertainty", UNCERTAINTY_KEYS)
     interval = None
     if "mu" in t:
@@ -295,7 +307,7 @@ def _uncertainty(rd: _Reader, value: Any, mu: float, contacts: tuple[ContactSpec
     return Uncertainty(interval, angle, pos)
 
 
-def _check_uncertainty_mu(rd: _Reader, u: Uncertainty, contacts: tuple[ContactSpec, ...]) -> None:
+def _check_uncertainty_mu(rd: FieldReader, u: Uncertainty, contacts: tuple[ContactSpec, ...]) -> None:
     if u.mu is None:
         return
     lo, hi = u.mu

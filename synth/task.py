@@ -20,7 +20,7 @@ from .detect import detect_contacts
 from .errors import ProblemFileError, SynthError
 from .polygon import Polygon
 from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
-from .problem_file import COMMAND_KEYS, _command, _contact, _Reader, make_problem, read_toml
+from .problem_file import COMMAND_KEYS, FieldReader, make_problem, read_command, read_contact, read_toml
 from .simulation import SimulationResult, _key, simulate
 
 Until = Literal["goal", "contact", "lost"]
@@ -233,7 +233,7 @@ def is_task_data(data: dict[str, Any]) -> bool:
 
 def make_task(data: dict[str, Any], path: str = "<data>") -> Task:
     """Validate task data (the parsed TOML as a dict) and build a :class:`Task`."""
-    rd = _Reader(path)
+    rd = FieldReader(path)
     if not isinstance(data, dict):
         raise rd.fail("", "must be a table")
     for key, what in (("goal", "goal"), ("contacts", "contacts")):
@@ -275,7 +275,7 @@ def make_task(data: dict[str, Any], path: str = "<data>") -> Task:
     return Task(replace(base, contacts=(), contacts_detected=False), tuple(steps))
 
 
-def _step(rd: _Reader, raw: dict[str, Any], k: int, base: Problem, default_cmd: CommandSpec) -> TaskStep:
+def _step(rd: FieldReader, raw: dict[str, Any], k: int, base: Problem, default_cmd: CommandSpec) -> TaskStep:
     f = f"steps[{k}]"
     rd.table(raw, f, STEP_KEYS)
     name = raw.get("name", f"step {k}")
@@ -294,7 +294,7 @@ def _step(rd: _Reader, raw: dict[str, Any], k: int, base: Problem, default_cmd: 
             raise rd.fail(f"{f}.contacts", "is empty; write contacts = \"none\" for a free motion")
         if len(rc) > 2:
             raise rd.fail(f"{f}.contacts", f"has {len(rc)} contacts; a step maintains one or two")
-        contacts = tuple(_prefixed(rd.path, f, _contact, rd, c, i, base.mu, base.mobile, list(base.fixed))
+        contacts = tuple(_prefixed(rd.path, f, read_contact, rd, c, i, base.mu, base.mobile, list(base.fixed))
                          for i, c in enumerate(rc))
         if len(contacts) == 2 and contacts[0].key() == contacts[1].key():
             raise rd.fail(f"{f}.contacts[1]", f"repeats contacts[0] ({contacts[0].describe()}); list each basic "
@@ -315,7 +315,7 @@ def _step(rd: _Reader, raw: dict[str, Any], k: int, base: Problem, default_cmd: 
                 raise rd.fail(f"{f}.command.{extra[0]}", "a free-motion step moves at constant velocity toward its "
                               "goal; only speed applies")
         merged = {"speed": default_cmd.speed, "push": default_cmd.push, "beta": list(default_cmd.beta), **ct}
-        cmd = _prefixed(rd.path, f, _command, rd, merged)
+        cmd = _prefixed(rd.path, f, read_command, rd, merged)
     else:
         cmd = default_cmd
     if contacts:
