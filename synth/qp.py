@@ -269,7 +269,7 @@ def _layout(modes: tuple[str, ...], S: int) -> _Layout:
     K = len(modes)
     sig = np.array([SLIDING_SENSE[mo] for mo in modes], dtype=float)
     slide, stick = np.flatnonzero(sig != 0), np.flatnonzero(sig == 0)
-    kinds = [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
+    kinds = force_columns(modes)
     m = len(kinds)
     n = 3 + S * m
     kcol = np.array([k for k, _ in kinds])
@@ -434,7 +434,7 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
     ``+-lam_t - mu lam_n <= 0`` (sticking), for every contact; then ``n' . v_o = 0`` and ``v_f . v_o = 0``
     (sticking). The state's entries are listed per contact as ``n'``, then ``-sigma v_f`` (sliding) or
     ``v_f, -mu, -mu`` (sticking), matching :func:`nominal_parts`."""
-    meta = [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
+    meta = force_columns(modes)
     n = 3 + len(meta)
     mi = sum(2 if SLIDING_SENSE[mo] != 0 else 3 for mo in modes)
     me = sum(1 if SLIDING_SENSE[mo] != 0 else 2 for mo in modes)
@@ -488,6 +488,12 @@ def bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
         sense = np.array([0] * mi + [5] * me, dtype=np.intc)
         got = _SENSES[(mi, me)] = (bl, sense)
     return got
+
+
+def force_columns(modes: tuple[str, ...]) -> list[tuple[int, str]]:
+    """``(contact, kind)`` of every force variable of one scenario: ``"n"`` per contact, then ``"t"`` for a
+    sticking one (the order of :func:`reaction_columns`)."""
+    return [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
 
 
 def reaction_columns_t(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],

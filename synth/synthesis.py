@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t, sliding_sense
+from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import (
@@ -29,6 +29,7 @@ from .qp import (
     build_nominal_qp_t,
     check_presses,
     checked,
+    force_columns,
     force_targets,
     kkt_arrays,
     nominal_parts,
@@ -222,7 +223,7 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
     states = [state] + [perturb_state(state, sc) for sc in scen[1:]]
     robust = len(scen) > 1
     if robust:
-        nt = np.array([t for t, c in zip(targets, _kinds(modes), strict=True) if c == "n"])
+        nt = np.array([t for t, (_, c) in zip(targets, force_columns(modes), strict=True) if c == "n"])
         f_min = force_margin * nt
         s_min = np.array([slide_margin * abs(vec3.dot(g.scalars.v_f, v_tt)) for g in state.contacts])
     else:
@@ -387,15 +388,6 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
                 f"theta={sc.theta}, delta={sc.delta} gives {alts}): " + (why or "the alternative outcome could not "
                 "be excluded"), command=cmd)
     return cmd
-
-
-def _kinds(modes: tuple[str, ...]) -> list[str]:
-    out = []
-    for m in modes:
-        out.append("n")
-        if sliding_sense(m) == 0:
-            out.append("t")
-    return out
 
 
 def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False,
