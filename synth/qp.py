@@ -333,6 +333,7 @@ class NominalParts(NamedTuple):
     WG: list[tuple[float, float, float]]
     targets: list[float]
     scale: float
+    PC: Array
 
 
 def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
@@ -406,25 +407,22 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
     ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
     mi = tp.mi
-    C = tp.C.copy()
-    C.flat[tp.var] = vals
-    P = tp.P.copy()
-    P.flat[tp.diag] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs]
-    q = np.array(ql)
-    bu = tp.bu
-    return NominalParts(P, q, C, bu, mi, meta, WG, tg, max(max(ql), -min(ql)))
+    PC = tp.PC.copy()  # [P; C] in one array: P and C are contiguous views of it
+    PC.flat[tp.flat] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs] + vals
+    n = tp.n
+    return NominalParts(PC[:n], np.array(ql), PC[n:], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), PC)
 
 
 class _NominalTemplate(NamedTuple):
-    """What the nominal QP's arrays share for one tuple of modes: the columns, the constant entries of ``C``
-    (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), where the state's entries go, and ``P``'s diagonal."""
+    """What the nominal QP's arrays share for one tuple of modes: the columns, ``[P; C]`` with the constant
+    entries of ``C`` (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), and where ``P``'s diagonal and the state's
+    entries of ``C`` go (flat indices, in that order)."""
 
     meta: list[tuple[int, str]]
+    n: int
     mi: int
-    C: Array
-    var: NDArray[np.intp]
-    P: Array
-    diag: NDArray[np.intp]
+    PC: Array
+    flat: NDArray[np.intp]
     bu: Array
 
 
@@ -438,7 +436,8 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
     n = 3 + len(meta)
     mi = sum(2 if SLIDING_SENSE[mo] != 0 else 3 for mo in modes)
     me = sum(1 if SLIDING_SENSE[mo] != 0 else 2 for mo in modes)
-    C = np.zeros((mi + me, n))
+    PC = np.zeros((n + mi + me, n))
+    C = PC[n:]
     var: list[int] = []
     g_row, a_row, j = 0, mi, 0
     for mo in modes:
@@ -452,8 +451,8 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
             C[g_row + 1, 4 + j], C[g_row + 2, 4 + j] = 1.0, -1.0
             var += [(g_row + 1) * n + 3 + j, (g_row + 2) * n + 3 + j]  # -mu on lam_n
             g_row, a_row, j = g_row + 3, a_row + 2, j + 2
-    return _NominalTemplate(meta, mi, C, np.array(var, dtype=np.intp), np.zeros((n, n)),
-                            np.arange(n) * (n + 1), np.zeros(mi + me))
+    index = np.concatenate((np.arange(n) * (n + 1), n * n + np.array(var, dtype=np.intp)))
+    return _NominalTemplate(meta, n, mi, PC, index, np.zeros(mi + me))
 
 
 def check_presses(k: int, mode: str, n_W_d: float) -> None:
@@ -637,15 +636,16 @@ def kkt_residuals(qp: CommandQP, x: Array, lam: Array | None) -> tuple[float, fl
     return kkt_arrays(qp.P, qp.q, C, bu, qp.G.shape[0], x, lam)
 
 
-def kkt_arrays(P: Array, q: Array, C: Array, bu: Array, mi: int, x: Array,
-               lam: Array | None) -> tuple[float, float, float]:
+def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array, lam: Array | None,
+               PC: Array | None = None) -> tuple[float, float, float]:
     """:func:`kkt_residuals` for ``min 1/2 x'Px + q'x`` s.t. the first ``mi`` rows of ``C x <= bu``, the
-    others ``C x = bu``."""
-    ra = C @ x - bu
+    others ``C x = bu`` (``bu = None``: zero). ``PC``, if given, is ``[P; C]`` in one array, so that
+    ``Px + C' lam = [x; lam] @ PC`` (``P`` symmetric) is one product."""
+    ra = C @ x if bu is None else C @ x - bu
     r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
     pr = max([0.0] + r[:mi] + [abs(v) for v in r[mi:]])
     if lam is None:
         return pr, 0.0, 0.0
-    g = P @ x + q + lam @ C
+    g = (P @ x + lam @ C if PC is None else np.concatenate((x, lam)) @ PC) + q
     gl = g.tolist()
     return pr, max(max(gl), -min(gl)), sum(map(operator.mul, x.tolist(), gl)) - sum(map(operator.mul, r, lam.tolist()))

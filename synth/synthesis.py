@@ -180,7 +180,7 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
         dt = time.perf_counter() - t0
         if x is None:
             raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
-        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, pa.bu, mi, x, lam), pa.scale, x, dt, iters, 1e-6, pa)
+        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, None, mi, x, lam, pa.PC), pa.scale, x, dt, iters, 1e-6, pa)
         targets, WG = pa.targets, pa.WG
     else:
         qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
