@@ -151,9 +151,14 @@ def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array
 
 def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array | Vec3) -> tuple[str, ...]:
     """Each contact's mode under the desired motion: the sign of its sliding speed ``v_f . v_t``."""
-    vt = (float(v_t[0]), float(v_t[1]), float(v_t[2]))
-    scale = vec3.norm(vt)
-    return tuple(mode_of_slip(vec3.dot(g.scalars.v_f, vt), scale, vec3.norm(g.scalars.v_f)) for g in contacts)
+    t0, t1, t2 = (float(v_t[0]), float(v_t[1]), float(v_t[2])) if type(v_t) is not tuple else v_t
+    scale = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    out = []
+    for geo in contacts:
+        g = geo.scalars
+        f2 = g.vq / g.rho  # v_f = (n_y, -n_x, v_q / rho)
+        out.append(mode_of_slip(g.ny * t0 - g.nx * t1 + f2 * t2, scale, math.sqrt(g.nx * g.nx + g.ny * g.ny + f2 * f2)))
+    return tuple(out)
 
 
 def mode_of_slip(slip: float, vt_norm: float, vf_norm: float) -> str:

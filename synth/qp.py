@@ -334,6 +334,8 @@ class NominalParts(NamedTuple):
     targets: list[float]
     scale: float
     PC: Array
+    bl: Array
+    sense: NDArray[np.intc]
 
 
 def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
@@ -383,7 +385,8 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
         ds.append(d)
         dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
         if sig != 0:
-            check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
+            if n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2] <= 0:
+                check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
             vals += (n0, n1, n2, -sig * f0, -sig * f1, -sig * f2)
         else:
             WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
@@ -403,27 +406,34 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     else:
         tg = targets
     tmax = max(max(tg), -min(tg))
-    ws = push * push * force_weight
-    cs = [ws / (t * t) if t != 0 else ws / (tmax * tmax) for t in tg]
-    ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]] + [-2.0 * c * t for c, t in zip(cs, tg, strict=True)]
-    mi = tp.mi
-    PC = tp.PC.copy()  # [P; C] in one array: P and C are contiguous views of it
-    PC.flat[tp.flat] = [2.0, 2.0, 2.0] + [2.0 * c for c in cs] + vals
-    n = tp.n
-    return NominalParts(PC[:n], np.array(ql), PC[n:], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), PC)
+    ws = 2.0 * push * push * force_weight
+    pd = [2.0, 2.0, 2.0]  # P's diagonal: 2 for v_o, 2 c_j for lam_j
+    ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]]  # q: -2 v_t, -2 c_j lam*_j
+    for t in tg:
+        c2 = ws / (t * t) if t != 0 else ws / (tmax * tmax)
+        pd.append(c2)
+        ql.append(-c2 * t)
+    n, mi = tp.n, tp.mi
+    buf = tp.buffer.copy()  # [P; C; q] in one array: P, C and q are contiguous views of it
+    buf.flat[tp.flat] = pd + vals + ql
+    PC = buf[:-1]
+    return NominalParts(PC[:n], buf[-1], PC[n:], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), PC, tp.bl,
+                        tp.sense)
 
 
 class _NominalTemplate(NamedTuple):
-    """What the nominal QP's arrays share for one tuple of modes: the columns, ``[P; C]`` with the constant
-    entries of ``C`` (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), and where ``P``'s diagonal and the state's
-    entries of ``C`` go (flat indices, in that order)."""
+    """What the nominal QP's arrays share for one tuple of modes: the columns, ``[P; C; q]`` with the
+    constant entries of ``C`` (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), and where ``P``'s diagonal, the
+    state's entries of ``C`` and ``q`` go (flat indices, in that order)."""
 
     meta: list[tuple[int, str]]
     n: int
     mi: int
-    PC: Array
+    buffer: Array
     flat: NDArray[np.intp]
     bu: Array
+    bl: Array
+    sense: NDArray[np.intc]
 
 
 @functools.lru_cache(maxsize=64)
@@ -436,8 +446,8 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
     n = 3 + len(meta)
     mi = sum(2 if SLIDING_SENSE[mo] != 0 else 3 for mo in modes)
     me = sum(1 if SLIDING_SENSE[mo] != 0 else 2 for mo in modes)
-    PC = np.zeros((n + mi + me, n))
-    C = PC[n:]
+    buffer = np.zeros((n + mi + me + 1, n))  # [P; C; q]
+    C = buffer[n:-1]
     var: list[int] = []
     g_row, a_row, j = 0, mi, 0
     for mo in modes:
@@ -451,8 +461,9 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
             C[g_row + 1, 4 + j], C[g_row + 2, 4 + j] = 1.0, -1.0
             var += [(g_row + 1) * n + 3 + j, (g_row + 2) * n + 3 + j]  # -mu on lam_n
             g_row, a_row, j = g_row + 3, a_row + 2, j + 2
-    index = np.concatenate((np.arange(n) * (n + 1), n * n + np.array(var, dtype=np.intp)))
-    return _NominalTemplate(meta, n, mi, PC, index, np.zeros(mi + me))
+    flat = np.concatenate((np.arange(n) * (n + 1), n * n + np.array(var, dtype=np.intp),
+                           (n + mi + me) * n + np.arange(n)))
+    return _NominalTemplate(meta, n, mi, buffer, flat, np.zeros(mi + me), *bounds_and_sense(mi, me))
 
 
 def check_presses(k: int, mode: str, n_W_d: float) -> None:

@@ -24,7 +24,6 @@ from .errors import IllPosedError, InfeasibleError, SolverError
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import (
     CommandQP,
-    bounds_and_sense,
     build_command_qp,
     build_nominal_qp_t,
     check_presses,
@@ -174,9 +173,8 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     if solver is None or solver == "daqp":
         pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
         mi = pa.mi
-        bl, sense = bounds_and_sense(mi, pa.C.shape[0] - mi)
         t0 = time.perf_counter()
-        x, lam, iters = solve_daqp(pa.P, pa.q, pa.C, pa.bu, bl, sense, pa)
+        x, lam, iters = solve_daqp(pa.P, pa.q, pa.C, pa.bu, pa.bl, pa.sense, pa)
         dt = time.perf_counter() - t0
         if x is None:
             raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
