@@ -149,7 +149,7 @@ def force_targets_t(state: ContactState, cols: list[tuple[float, float, float]],
         w1 += a * d[1]
         w2 += a * d[2]
     nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W_rows
     s = push * nw / math.hypot(W00 * w0 + W01 * w1 + W02 * w2, W10 * w0 + W11 * w1 + W12 * w2,
                                W20 * w0 + W21 * w1 + W22 * w2)
     return [s * beta[k] / (dn[k] * nw) if kind == "n" else 0.0 for k, kind in meta]
@@ -364,7 +364,7 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     Without ``targets`` they are :func:`force_targets` with weights ``beta``. Raises IllPosedError
     (see :func:`check_presses`) for a sliding contact whose reaction does not press it.
     """
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W.tolist()
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W_rows
     contacts = state.contacts
     tp = _nominal_template(modes)
     meta = tp.meta
@@ -654,7 +654,8 @@ def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array
     ``Px + C' lam = [x; lam] @ PC`` (``P`` symmetric) is one product."""
     ra = C @ x if bu is None else C @ x - bu
     r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
-    pr = max([0.0] + r[:mi] + [abs(v) for v in r[mi:]])
+    req = r[mi:]
+    pr = max(0.0, max(r[:mi], default=0.0), max(req, default=0.0), -min(req, default=0.0))
     if lam is None:
         return pr, 0.0, 0.0
     g = (P @ x + lam @ C if PC is None else np.concatenate((x, lam)) @ PC) + q

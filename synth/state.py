@@ -49,6 +49,11 @@ class ContactState:
         return np.asarray(np.linalg.inv(self.damping), dtype=float)
 
     @cached_property
+    def W_rows(self) -> tuple[tuple[float, float, float], ...]:
+        """``B^-1`` as rows of plain floats (for the hot paths; computed once per state)."""
+        return tuple(tuple(r) for r in self.W.tolist())
+
+    @cached_property
     def frame_rows(self) -> Array:
         """Per contact ``(n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu)``, shape ``(k, 7)`` (computed once per
         state; the scenario QP stacks these)."""

@@ -150,8 +150,8 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
                                                                                 tuple[str, ...]]:
     """Desired motion ``v_t`` (Props. 5 and 7) and modes."""
     pose = state.pose
-    v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi),
-                              (float(p2[0]), float(p2[1]), float(p2[2])), speed, tol=tol)
+    g0, g1, g2 = p2.tolist() if type(p2) is np.ndarray else (float(p2[0]), float(p2[1]), float(p2[2]))
+    v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi), (g0, g1, g2), speed, tol=tol)
     return v_tt, desired_modes(state.contacts, v_tt)
 
 
