@@ -17,7 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -249,6 +249,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     goal_tol = 1e-3 * size if goal_tol is None else goal_tol
     p2t = p2.tolist()
     desired = list(problem.contacts)
+    names_of: dict[tuple[str, int, int, int], str] = {}  # contact key -> its name in Step.contacts
     W_damp: Array = np.asarray(np.linalg.inv(problem.damping), dtype=float)  # B^-1, shared by every step
     desired_keys = {c.key() for c in desired}
     mu_of = {c.key(): c.mu for c in world.contacts}  # the true friction of each listed contact
@@ -269,9 +270,9 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
                 break
             found = detect_contacts(world.mobile, world.fixed, pose, 10 * tol, world.mu, problem.rho)
-            found = [ContactSpec(c.type, c.mobile_index, c.fixed, c.fixed_index, mu_of.get(c.key(), c.mu))
-                     for c in found]
-            keys = {c.key() for c in found}
+            keyed = [(c.key(), c) for c in found]
+            found = [c if mu_of.get(k, c.mu) == c.mu else replace(c, mu=mu_of[k]) for k, c in keyed]
+            keys = {k for k, _ in keyed}
             if stop_on_contact and keys - desired_keys:
                 names = ", ".join(sorted(_key(c) for c in found if c.key() not in desired_keys))
                 reason, message = "contact", f"new contact(s) {names} at step {i}"
@@ -327,7 +328,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             v_o = np.asarray(sol.v_o, dtype=float)
             speed_o = math.hypot(*v_o.tolist())
             h = min(dt, err / max(speed_o, 1e-300))
-            steps.append(Step(t, pose, u, v_o, tuple(_key(c) for c in active), tuple(sol.modes),
+            labels = tuple(names_of.get(k) or names_of.setdefault(k, _key(c)) for k, c in keyed)
+            steps.append(Step(t, pose, u, v_o, labels, tuple(sol.modes),
                               tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
                               pen_here))
             if speed_o <= 1e-9 * cmd.speed:

@@ -155,6 +155,10 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
     return v_tt, desired_modes(state.contacts, v_tt)
 
 
+def _without_prediction(cmd: Command) -> Command:
+    return Command(cmd.method, cmd.v_c, cmd.v_t, cmd.v_f, cmd.desired_modes, None, cmd.solver, cmd.details)
+
+
 def _forward_predict(state: ContactState, v_c: Array) -> Any:
     from .forward import predict
 
@@ -284,19 +288,17 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
                           force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
                           predict: bool = True, require_unique: bool = True) -> Command:
     """QP command at a prepared contact state (see :func:`synthesize`)."""
-    if uncertainty is None and not maximize_margin and len(state.contacts) == 1:  # the control-rate case
+    K = len(state.contacts)
+    nominal = uncertainty is None or len(vertex_scenarios(uncertainty, K)) == 1
+    if nominal and not maximize_margin and (K == 1 or maximize_margin is False):  # the control-rate case
         return _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, predict)
-    if maximize_margin is None and (len(state.contacts) != 2 or (uncertainty is not None and
-                                                                  len(vertex_scenarios(uncertainty, 2)) > 1)):
+    if maximize_margin is None and (K != 2 or not nominal):
         maximize_margin = False  # the plain QP (robust two-contact problems maximize the margin anyway)
     if maximize_margin is None:
-        cmd = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
-                                    solver=solver, maximize_margin=False, force_weight=force_weight,
-                                    force_margin=force_margin, slide_margin=slide_margin, tol=tol,
-                                    predict=predict or len(state.contacts) == 2, require_unique=require_unique)
-        if len(state.contacts) != 2 or cmd.details.get("robust") or cmd.predicted is None \
-                or cmd.predicted.status != "ambiguous":
-            return cmd if predict else replace(cmd, predicted=None)
+        # two nominal contacts: the plain QP, kept unless its forward outcome is ambiguous (it could also jam)
+        cmd = _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, True)
+        if cmd.predicted is None or cmd.predicted.status != "ambiguous":
+            return cmd if predict else _without_prediction(cmd)
         # two contacts whose nominal command can also jam: look for one with a unique outcome
         try:
             better = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
@@ -305,10 +307,9 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
                                            predict=predict, require_unique=True)
         except InfeasibleError as exc:
             cmd.details["ambiguous"] = str(exc)
-            return cmd if predict else replace(cmd, predicted=None)
+            return cmd if predict else _without_prediction(cmd)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
-    K = len(state.contacts)
     robust = uncertainty is not None and len(vertex_scenarios(uncertainty, K)) > 1
     use_margin = maximize_margin or (robust and K == 2)
     if not robust and not use_margin:
