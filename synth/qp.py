@@ -333,7 +333,7 @@ class NominalParts(NamedTuple):
     WG: list[tuple[float, float, float]]
     targets: list[float]
     scale: float
-    PC: Array
+    PCq: Array
     bl: Array
     sense: NDArray[np.intc]
 
@@ -415,9 +415,8 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
         ql.append(-c2 * t)
     n, mi = tp.n, tp.mi
     buf = tp.buffer.copy()  # [P; C; q] in one array: P, C and q are contiguous views of it
-    buf.flat[tp.flat] = pd + vals + ql
-    PC = buf[:-1]
-    return NominalParts(PC[:n], buf[-1], PC[n:], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), PC, tp.bl,
+    buf.ravel()[tp.flat] = pd + vals + ql
+    return NominalParts(buf[:n], buf[-1], buf[n:-1], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), buf, tp.bl,
                         tp.sense)
 
 
@@ -560,15 +559,15 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
     dt = time.perf_counter() - t0
     if x is None:
         return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
-    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x, dt, iters, tol, qp)
+    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x.tolist(), dt, iters, tol, qp)
 
 
-def checked(name: str, res: tuple[float, float, float], scale: float, x: Array, dt: float, iters: int | None,
-            tol: float, problem: Any) -> SolverInfo:
+def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[float], dt: float,
+            iters: int | None, tol: float, problem: Any) -> SolverInfo:
     """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``,
-    relative to ``max(1, scale, |x|_inf)``; a SolverError (with ``problem`` attached) if they do not."""
+    relative to ``max(1, scale, |x|_inf)`` (``xl``: the solution as a list); a SolverError (with
+    ``problem`` attached) if they do not."""
     pr, dr, gap = res
-    xl = x.tolist()
     sc = max(1.0, scale, max(xl), -min(xl))
     if not (pr <= tol * sc and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
@@ -648,16 +647,19 @@ def kkt_residuals(qp: CommandQP, x: Array, lam: Array | None) -> tuple[float, fl
 
 
 def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array, lam: Array | None,
-               PC: Array | None = None) -> tuple[float, float, float]:
+               PCq: Array | None = None) -> tuple[float, float, float]:
     """:func:`kkt_residuals` for ``min 1/2 x'Px + q'x`` s.t. the first ``mi`` rows of ``C x <= bu``, the
-    others ``C x = bu`` (``bu = None``: zero). ``PC``, if given, is ``[P; C]`` in one array, so that
-    ``Px + C' lam = [x; lam] @ PC`` (``P`` symmetric) is one product."""
+    others ``C x = bu`` (``bu = None``: zero). ``PCq``, if given, is ``[P; C; q']`` in one array, so that
+    the gradient ``Px + q + C' lam = [x; lam; 1] @ PCq`` (``P`` symmetric) is one product."""
     ra = C @ x if bu is None else C @ x - bu
     r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
     req = r[mi:]
     pr = max(0.0, max(r[:mi], default=0.0), max(req, default=0.0), -min(req, default=0.0))
     if lam is None:
         return pr, 0.0, 0.0
-    g = (P @ x + lam @ C if PC is None else np.concatenate((x, lam)) @ PC) + q
+    g = P @ x + lam @ C + q if PCq is None else np.concatenate((x, lam, _ONE)) @ PCq
     gl = g.tolist()
     return pr, max(max(gl), -min(gl)), sum(map(operator.mul, x.tolist(), gl)) - sum(map(operator.mul, r, lam.tolist()))
+
+
+_ONE = np.ones(1)

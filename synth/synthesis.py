@@ -182,7 +182,9 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
         dt = time.perf_counter() - t0
         if x is None:
             raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
-        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, None, mi, x, lam, pa.PC), pa.scale, x, dt, iters, 1e-6, pa)
+        xl = x.tolist()
+        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, None, mi, x, lam, pa.PCq), pa.scale, xl, dt, iters,
+                       1e-6, pa)
         targets, WG = pa.targets, pa.WG
     else:
         qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
@@ -190,10 +192,10 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
         if x_ is None:
             raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
         x = x_
+        xl = x.tolist()
         targets = qp.targets.tolist()
         WG = [tuple(-qp.command_map[:, j]) for j in range(3, qp.n)]  # type: ignore[index]
     # v_c = v_o - sum_j (B^-1 G)_j lam_j
-    xl = x.tolist()
     v0, v1, v2 = xl[0], xl[1], xl[2]
     for w, lj in zip(WG, xl[3:], strict=True):
         v0 -= w[0] * lj
