@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from . import vec3
 from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
 from .errors import IllPosedError, InfeasibleError, SolverError
+from .forward import predict as _forward_predict
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import (
     CommandQP,
@@ -157,12 +158,6 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
 
 def _without_prediction(cmd: Command) -> Command:
     return Command(cmd.method, cmd.v_c, cmd.v_t, cmd.v_f, cmd.desired_modes, None, cmd.solver, cmd.details)
-
-
-def _forward_predict(state: ContactState, v_c: Array) -> Any:
-    from .forward import predict
-
-    return predict(state, v_c)
 
 
 def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
