@@ -27,7 +27,8 @@ from synth.batch import ContactArrays, synthesize_many  # noqa: E402
 from synth.closed_form import closed_form_from_state  # noqa: E402
 from synth.command import desired_modes, desired_velocity  # noqa: E402
 from synth.forward import predict  # noqa: E402
-from synth.qp import build_command_qp, force_targets, solve_qp  # noqa: E402
+from synth.qp import build_command_qp, force_targets  # noqa: E402
+from synth.qp_solve import solve_qp  # noqa: E402
 from synth.scenarios import Scenario, perturb_state  # noqa: E402
 from synth.simulation import simulate  # noqa: E402
 from synth.state import contact_state  # noqa: E402

@@ -1,4 +1,4 @@
-r"""The command QP, built as data (matrices you can inspect) and solved through qpsolvers.
+r"""The command QP, built as data (matrices you can inspect): :func:`build_command_qp` over scenarios.
 
 Variables ``x = (v_c, lam^1, ..., lam^S)``: the command (3) and, per scenario ``s``, the contact
 forces of the desired modes (one normal force per sliding contact, reacting along its sliding
@@ -18,32 +18,28 @@ distribution: the reaction ``g* = s * unit(sum_k beta_k d_k / |d_k|)`` (sticking
 sliding, the optimum is ``v_c = v_t - push * unit(...)``: the closed form of Props. 6 and 8. (For a
 sticking contact the QP aims at the cone's axis ``n'``, where Prop. 6 pushes along its edge ``e_plus``,
 which leaves no friction margin.)
+
+The single-scenario QP at control rate is in :mod:`synth.qp_nominal`; solving and checking any of
+them is :mod:`synth.qp_solve`.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-import operator
-import time
-import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import SLIDING_SENSE, SolverInfo
-from .errors import IllPosedError, SolverError
+from .command import SLIDING_SENSE
+from .errors import IllPosedError
 from .state import ContactState
 
 Array = NDArray[np.float64]
-
-#: Default backend: dense, active-set, exact.
-DEFAULT_SOLVER = "daqp"
-
 
 @dataclass(frozen=True, slots=True)
 class Column:
@@ -141,7 +137,13 @@ def force_targets_t(state: ContactState, cols: list[tuple[float, float, float]],
                     push: float, beta: tuple[float, ...]) -> list[float]:
     """:func:`force_targets` from the reaction columns (the normal columns are the ``d_k``)."""
     ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]
-    dn = [vec3.norm(d) for d in ds]
+    return target_split(ds, [vec3.norm(d) for d in ds], state.W_rows, push, beta, meta)
+
+
+def target_split(ds: list[tuple[float, float, float]], dn: list[float], W_rows: tuple[tuple[float, float, float], ...],
+                 push: float, beta: tuple[float, ...], meta: list[tuple[int, str]]) -> list[float]:
+    """``lam*`` per force column (``meta``) from the contacts' cone edges ``ds`` (norms ``dn``): the split of
+    ``g* = s * unit(sum_k beta_k d_k / |d_k|)`` with ``|B^-1 g*| = push`` (``W_rows``: ``B^-1``)."""
     w0 = w1 = w2 = 0.0
     for k, d in enumerate(ds):
         a = beta[k] / dn[k]
@@ -149,7 +151,7 @@ def force_targets_t(state: ContactState, cols: list[tuple[float, float, float]],
         w1 += a * d[1]
         w2 += a * d[2]
     nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W_rows
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = W_rows
     s = push * nw / math.hypot(W00 * w0 + W01 * w1 + W02 * w2, W10 * w0 + W11 * w1 + W12 * w2,
                                W20 * w0 + W21 * w1 + W22 * w2)
     return [s * beta[k] / (dn[k] * nw) if kind == "n" else 0.0 for k, kind in meta]
@@ -302,186 +304,12 @@ def _layout(modes: tuple[str, ...], S: int) -> _Layout:
         tuple(Column(s, k, kind, 3 + s * m + j) for s in range(S) for j, (k, kind) in enumerate(kinds)))
 
 
-def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, targets: Array, *, push: float,
-                     force_weight: float = 0.1) -> CommandQP:
-    """The single-scenario QP of :func:`build_command_qp` (no margins), posed in ``y = (v_o, lam)``.
-
-    With one scenario the predicted motion ``v_o = v_c + W G lam`` (``W = B^-1``, ``G`` the reaction
-    columns) is as good a variable as ``v_c``: the map ``x = (v_c, lam) = T y``,
-    ``T = [[I, -W G], [0, I]]``, is invertible, so this is the same QP in other coordinates, with the
-    same optimum (``tests/test_qp.py``). In them the objective is diagonal,
-    ``|v_o - v_t|^2 + sum_j c_j (lam_j - lam*_j)^2``, the constraints involve ``v_o`` or ``lam``
-    alone, and ``B`` only enters the command ``v_c = command_map @ y = v_o - W G lam``: a build of a
-    few lists at control rate.
-
-    Raises IllPosedError (see :func:`check_presses`) for a sliding contact whose reaction does not
-    press it, where the QP would be meaningless (:func:`build_command_qp` leaves that check to its caller).
-    """
-    return build_nominal_qp_t(state, modes, (float(v_t[0]), float(v_t[1]), float(v_t[2])), push=push,
-                              force_weight=force_weight, targets=targets.tolist())
-
-
-class NominalParts(NamedTuple):
-    """The nominal QP of :func:`build_nominal_qp` as the arrays daqp takes and the lists they came from."""
-
-    P: Array
-    q: Array
-    C: Array
-    bu: Array
-    mi: int
-    meta: list[tuple[int, str]]
-    WG: list[tuple[float, float, float]]
-    targets: list[float]
-    scale: float
-    PCq: Array
-    bl: Array
-    sense: NDArray[np.intc]
-
-
-def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
-                       force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
-                       targets: list[float] | None = None) -> CommandQP:
-    """:func:`build_nominal_qp` on plain floats: :func:`nominal_parts` as a :class:`CommandQP`."""
-    pa = nominal_parts(state, modes, vt, push=push, force_weight=force_weight, beta=beta, targets=targets)
-    n, mi, WG = pa.P.shape[0], pa.mi, pa.WG
-    T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
-                  [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
-    C, bu = pa.C, pa.bu.copy()  # pa.bu is shared between calls (read-only there); the QP's h and b are its own
-    qp = CommandQP(pa.P, pa.q, C[:mi], bu[:mi], C[mi:], bu[mi:],
-                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(pa.meta)], [_selector(n)],
-                   np.array(pa.targets), command_map=T)
-    # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
-    qp.__dict__["stacked"] = (C, bu, *bounds_and_sense(mi, C.shape[0] - mi))
-    qp.__dict__["scale"] = pa.scale
-    return qp
-
-
-def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
-                  force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
-                  targets: list[float] | None = None) -> NominalParts:
-    """The nominal QP's arrays on plain floats (the control-rate path), one pass over the contacts.
-
-    Without ``targets`` they are :func:`force_targets` with weights ``beta``. Raises IllPosedError
-    (see :func:`check_presses`) for a sliding contact whose reaction does not press it.
-    """
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W_rows
-    contacts = state.contacts
-    tp = _nominal_template(modes)
-    meta = tp.meta
-    WG: list[tuple[float, float, float]] = []  # W d per reaction column d
-    dn: list[float] = []  # |d| of the normal columns
-    ds: list[tuple[float, float, float]] = []
-    vals: list[float] = []  # the entries of C that depend on the state, in the template's order
-    for k, mo in enumerate(modes):
-        g = contacts[k].scalars
-        sig = SLIDING_SENSE[mo]
-        n0, n1, n2 = g.nx, g.ny, g.nq / g.rho
-        f0, f1, f2 = g.ny, -g.nx, g.vq / g.rho
-        s = -sig * g.mu
-        d = (n0 + s * f0, n1 + s * f1, n2 + s * f2)
-        Wd = (W00 * d[0] + W01 * d[1] + W02 * d[2], W10 * d[0] + W11 * d[1] + W12 * d[2],
-              W20 * d[0] + W21 * d[1] + W22 * d[2])
-        WG.append(Wd)
-        ds.append(d)
-        dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
-        if sig != 0:
-            if n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2] <= 0:
-                check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
-            vals += (n0, n1, n2, -sig * f0, -sig * f1, -sig * f2)
-        else:
-            WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
-            vals += (n0, n1, n2, f0, f1, f2, -g.mu, -g.mu)
-    if targets is None:
-        bet = beta if len(modes) == 2 else (1.0,) * len(modes)
-        w0 = w1 = w2 = 0.0
-        for k, d in enumerate(ds):
-            a = bet[k] / dn[k]
-            w0 += a * d[0]
-            w1 += a * d[1]
-            w2 += a * d[2]
-        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        sc = push * nw / math.hypot(W00 * w0 + W01 * w1 + W02 * w2, W10 * w0 + W11 * w1 + W12 * w2,
-                                    W20 * w0 + W21 * w1 + W22 * w2)
-        tg = [sc * bet[k] / (dn[k] * nw) if kind == "n" else 0.0 for k, kind in meta]
-    else:
-        tg = targets
-    tmax = max(max(tg), -min(tg))
-    ws = 2.0 * push * push * force_weight
-    pd = [2.0, 2.0, 2.0]  # P's diagonal: 2 for v_o, 2 c_j for lam_j
-    ql = [-2.0 * vt[0], -2.0 * vt[1], -2.0 * vt[2]]  # q: -2 v_t, -2 c_j lam*_j
-    for t in tg:
-        c2 = ws / (t * t) if t != 0 else ws / (tmax * tmax)
-        pd.append(c2)
-        ql.append(-c2 * t)
-    n, mi = tp.n, tp.mi
-    buf = tp.buffer.copy()  # [P; C; q] in one array: P, C and q are contiguous views of it
-    buf.ravel()[tp.flat] = pd + vals + ql
-    return NominalParts(buf[:n], buf[-1], buf[n:-1], tp.bu, mi, meta, WG, tg, max(max(ql), -min(ql)), buf, tp.bl,
-                        tp.sense)
-
-
-class _NominalTemplate(NamedTuple):
-    """What the nominal QP's arrays share for one tuple of modes: the columns, ``[P; C; q]`` with the
-    constant entries of ``C`` (``-1`` on ``lam_n``, ``+-1`` on ``lam_t``), and where ``P``'s diagonal, the
-    state's entries of ``C`` and ``q`` go (flat indices, in that order)."""
-
-    meta: list[tuple[int, str]]
-    n: int
-    mi: int
-    buffer: Array
-    flat: NDArray[np.intp]
-    bu: Array
-    bl: Array
-    sense: NDArray[np.intc]
-
-
-@functools.lru_cache(maxsize=64)
-def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
-    """Rows of ``C``: per contact, ``-lam_n <= 0`` then ``-sigma v_f . v_o <= 0`` (sliding) or
-    ``+-lam_t - mu lam_n <= 0`` (sticking), for every contact; then ``n' . v_o = 0`` and ``v_f . v_o = 0``
-    (sticking). The state's entries are listed per contact as ``n'``, then ``-sigma v_f`` (sliding) or
-    ``v_f, -mu, -mu`` (sticking), matching :func:`nominal_parts`."""
-    meta = force_columns(modes)
-    n = 3 + len(meta)
-    mi = sum(2 if SLIDING_SENSE[mo] != 0 else 3 for mo in modes)
-    me = sum(1 if SLIDING_SENSE[mo] != 0 else 2 for mo in modes)
-    buffer = np.zeros((n + mi + me + 1, n))  # [P; C; q]
-    C = buffer[n:-1]
-    var: list[int] = []
-    g_row, a_row, j = 0, mi, 0
-    for mo in modes:
-        C[g_row, 3 + j] = -1.0
-        var += [a_row * n, a_row * n + 1, a_row * n + 2]  # n'
-        if SLIDING_SENSE[mo] != 0:
-            var += [(g_row + 1) * n, (g_row + 1) * n + 1, (g_row + 1) * n + 2]  # -sigma v_f
-            g_row, a_row, j = g_row + 2, a_row + 1, j + 1
-        else:
-            var += [(a_row + 1) * n, (a_row + 1) * n + 1, (a_row + 1) * n + 2]  # v_f
-            C[g_row + 1, 4 + j], C[g_row + 2, 4 + j] = 1.0, -1.0
-            var += [(g_row + 1) * n + 3 + j, (g_row + 2) * n + 3 + j]  # -mu on lam_n
-            g_row, a_row, j = g_row + 3, a_row + 2, j + 2
-    flat = np.concatenate((np.arange(n) * (n + 1), n * n + np.array(var, dtype=np.intp),
-                           (n + mi + me) * n + np.arange(n)))
-    return _NominalTemplate(meta, n, mi, buffer, flat, np.zeros(mi + me), *bounds_and_sense(mi, me))
-
-
 def check_presses(k: int, mode: str, n_W_d: float) -> None:
     """Raise IllPosedError when sliding contact ``k``'s reaction along its cone edge ``d = n' - sigma mu v_f``
     does not press it: ``n'^T B^-1 d <= 0`` (given as ``n_W_d``)."""
     if n_W_d <= 0:
         raise IllPosedError(f"contact {k}: sliding {mode} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
                             "pushing along the cone edge does not press the contact")
-
-
-_SELECTORS: dict[int, Array] = {}
-
-
-def _selector(n: int) -> Array:
-    """``[I_3 | 0]``, shape ``(3, n)``: ``v_o = x[:3]`` (shared per size; read, never written)."""
-    V = _SELECTORS.get(n)
-    if V is None:
-        V = _SELECTORS[n] = np.eye(3, n)
-    return V
 
 
 _SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}
@@ -524,142 +352,3 @@ def reaction_columns_t(state: ContactState, modes: tuple[str, ...]) -> tuple[lis
     return cols, meta
 
 
-def solver_options(name: str) -> dict[str, Any]:
-    """Backend options for an exact answer: OSQP gets tight tolerances and polishing."""
-    if name == "osqp":
-        return {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "max_iter": 200000, "verbose": False}
-    return {}
-
-
-def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> tuple[Array | None, SolverInfo]:
-    """Solve ``qp`` and check the answer against its KKT conditions.
-
-    The default backend, daqp, is called directly on the stacked form ``[G; A] x`` (inequalities,
-    then equalities, as qpsolvers stacks them); every other backend goes through
-    ``qpsolvers.solve_problem``. The direct call saves qpsolvers' per-call checks (about 10 us,
-    a third of a nominal command's budget) and keeps daqp's exit flag, so that a cycling or
-    iteration-limited solve is reported as such instead of as an infeasible QP.
-
-    Returns ``(x, info)``; ``x`` is ``None`` when the backend reports the QP infeasible.
-
-    Raises
-    ------
-    SolverError
-        Unknown or uninstalled backend, a backend failure other than infeasibility, or a solution
-        whose residuals exceed ``tol`` (scaled).
-    """
-    name = DEFAULT_SOLVER if solver is None else solver
-    t0 = time.perf_counter()
-    if name == "daqp":
-        C, bu, bl, sense = qp.stacked
-        asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
-        x, lam, iters = solve_daqp(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp)
-    else:
-        x, lam, iters = _solve_qpsolvers(qp, name)
-    dt = time.perf_counter() - t0
-    if x is None:
-        return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
-    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x.tolist(), dt, iters, tol, qp)
-
-
-def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[float], dt: float,
-            iters: int | None, tol: float, problem: Any) -> SolverInfo:
-    """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``,
-    relative to ``max(1, scale, |x|_inf)`` (``xl``: the solution as a list); a SolverError (with
-    ``problem`` attached) if they do not."""
-    pr, dr, gap = res
-    sc = max(1.0, scale, max(xl), -min(xl))
-    if not (pr <= tol * sc and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
-        raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
-                          f"duality gap {gap:.3g} (tolerance {tol:g} x {sc:.3g})", problem)
-    return SolverInfo(name, "optimal", pr, dr, gap, dt, iters)
-
-
-#: daqp's exit flags below zero (daqp's ``api.h``); -1 (infeasible) is an answer, the others are failures.
-_DAQP_FAILURES = {-2: "the active-set method cycled", -3: "the QP is unbounded below",
-                  -4: "the iteration limit was reached", -5: "the Hessian is not positive definite",
-                  -6: "the equality constraints over-determine the problem", -7: "the time limit was reached",
-                  -8: "the problem type is not supported"}
-
-
-def solve_daqp(H: Array, f: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc],
-               problem: Any = None) -> tuple[Array | None, Array | None, int | None]:
-    """``min 1/2 x'Hx + f'x`` s.t. ``bl <= C x <= bu`` (rows typed by ``sense``) with daqp, on C-ordered
-    arrays. Returns ``(x, lam, iterations)``, ``(None, None, iterations)`` if infeasible.
-
-    Raises SolverError for any other daqp failure (exit flags in ``_DAQP_FAILURES``) or exception.
-    """
-    import daqp
-
-    try:
-        x, _, flag, out = daqp.solve(H, f, C, bu, bl, sense)
-    except Exception as exc:  # backend errors become synth's own
-        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", problem) from exc
-    if flag > 0:
-        return x, out["lam"], out["iterations"]
-    if flag == -1:
-        return None, None, out["iterations"]
-    raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", problem)
-
-
-def _solve_qpsolvers(qp: CommandQP, name: str) -> tuple[Array | None, Array | None, int | None]:
-    import qpsolvers
-
-    if name not in qpsolvers.available_solvers:
-        raise SolverError(name, f"not available; installed QP backends: {', '.join(qpsolvers.available_solvers)} "
-                          f"(install another with pip, e.g. `pip install qpsolvers[{name}]`)")
-    P, G, A = qp.P, qp.G, qp.A
-    if name in qpsolvers.sparse_solvers and name not in qpsolvers.dense_solvers:
-        from scipy import sparse
-
-        P, G, A = sparse.csc_matrix(P), sparse.csc_matrix(G), sparse.csc_matrix(A)
-    prob = qpsolvers.Problem(P, qp.q, G if qp.G.size else None, qp.h if qp.G.size else None,
-                             A if qp.A.size else None, qp.b if qp.A.size else None)
-    try:
-        with warnings.catch_warnings():
-            # backends' own deprecation notices are not the user's concern, and their status warnings
-            # ("OSQP exited with status 'primal infeasible'") are reported through the returned status
-            warnings.simplefilter("ignore", DeprecationWarning)
-            warnings.simplefilter("ignore", PendingDeprecationWarning)
-            warnings.filterwarnings("ignore", message=".*exited with status", category=UserWarning)
-            sol = qpsolvers.solve_problem(prob, solver=name, **solver_options(name))
-    except Exception as exc:  # backend errors become synth's own
-        raise SolverError(name, f"raised {type(exc).__name__}: {exc}", qp) from exc
-    if not sol.found or sol.x is None:
-        return None, None, None
-    if sol.z is None and sol.y is None:
-        return np.asarray(sol.x, dtype=float), None, None
-    mi, me = qp.G.shape[0], qp.A.shape[0]
-    lam = np.concatenate((np.zeros(mi) if sol.z is None else sol.z, np.zeros(me) if sol.y is None else sol.y))
-    return np.asarray(sol.x, dtype=float), lam, None
-
-
-def kkt_residuals(qp: CommandQP, x: Array, lam: Array | None) -> tuple[float, float, float]:
-    """KKT residuals of ``x`` with multipliers ``lam`` (for the rows of ``[G; A]``, see ``CommandQP.stacked``).
-
-    Returns the primal residual ``max(0, Gx - h, |Ax - b|)``, the dual residual
-    ``|Px + q + C' lam|_inf`` and the duality gap ``x'Px + q'x + bu' lam``, computed as
-    ``x . g - (Cx - bu) . lam`` with ``g = Px + q + C' lam`` (0 for an exact KKT point). Without
-    multipliers only the primal residual is computed.
-    """
-    C, bu, _, _ = qp.stacked
-    return kkt_arrays(qp.P, qp.q, C, bu, qp.G.shape[0], x, lam)
-
-
-def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array, lam: Array | None,
-               PCq: Array | None = None) -> tuple[float, float, float]:
-    """:func:`kkt_residuals` for ``min 1/2 x'Px + q'x`` s.t. the first ``mi`` rows of ``C x <= bu``, the
-    others ``C x = bu`` (``bu = None``: zero). ``PCq``, if given, is ``[P; C; q']`` in one array, so that
-    the gradient ``Px + q + C' lam = [x; lam; 1] @ PCq`` (``P`` symmetric) is one product."""
-    ra = C @ x if bu is None else C @ x - bu
-    r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
-    req = r[mi:]
-    pr = max(0.0, max(r[:mi], default=0.0), max(req, default=0.0), -min(req, default=0.0))
-    if lam is None:
-        return pr, 0.0, 0.0
-    g = P @ x + lam @ C + q if PCq is None else np.concatenate((x, lam, _ONE)) @ PCq
-    gl = g.tolist()
-    return pr, max(max(gl), -min(gl)), sum(map(operator.mul, x.tolist(), gl)) - sum(map(operator.mul, r, lam.tolist()))
-
-
-_ONE = np.ones(1)

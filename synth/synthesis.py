@@ -23,20 +23,9 @@ from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .forward import predict as _forward_predict
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import (
-    CommandQP,
-    build_command_qp,
-    build_nominal_qp_t,
-    check_presses,
-    checked,
-    force_columns,
-    force_targets,
-    kkt_arrays,
-    nominal_parts,
-    reaction_columns,
-    solve_daqp,
-    solve_qp,
-)
+from .qp import CommandQP, build_command_qp, check_presses, force_columns, force_targets, reaction_columns
+from .qp_nominal import build_nominal_qp_t, nominal_parts
+from .qp_solve import checked, kkt_arrays, solve_daqp, solve_qp
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
@@ -164,7 +153,7 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
                      force_weight: float, tol: float, solver: str | None, predict: bool) -> Command:
     """The plain single-scenario QP command (the control-rate path): one build, one solve, one KKT check.
 
-    With daqp (the default) the QP goes from :func:`synth.qp.nominal_parts` straight to the solver;
+    With daqp (the default) the QP goes from :func:`synth.qp_nominal.nominal_parts` straight to the solver;
     other backends get the same QP as a :class:`CommandQP` through :func:`solve_qp`.
     """
     v_tt, modes = _desired(state, p2, speed, tol)

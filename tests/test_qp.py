@@ -11,7 +11,9 @@ from hypothesis import strategies as st
 
 from synth import IllPosedError, SolverError
 from synth.command import desired_modes, desired_velocity
-from synth.qp import build_command_qp, build_nominal_qp, force_targets, kkt_residuals, solve_qp
+from synth.qp import build_command_qp, force_targets
+from synth.qp_nominal import build_nominal_qp
+from synth.qp_solve import kkt_residuals, solve_qp
 from synth.state import contact_state
 
 from .strategies import SETTINGS, scenarios
