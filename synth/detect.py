@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .polygon import Polygon, to_frame
+from .polygon import Placement, Polygon, place
 from .problem import ContactSpec, Pose
 
 Array = NDArray[np.float64]
@@ -43,7 +43,7 @@ def _adjacent_ok(n: tuple[float, float], pts: list[list[float]], v: int, tol: fl
 
 
 def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol: float, mu: float,
-                    rho: float = 1.0) -> list[ContactSpec]:
+                    rho: float = 1.0, *, placement: Placement | None = None) -> list[ContactSpec]:
     """Basic contacts active at ``pose``, type B first, each sorted by feature index.
 
     Parameters
@@ -60,16 +60,19 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
         Friction coefficient given to the detected contacts.
     rho : float
         Radius of gyration [length] (kept for a uniform signature; detection is purely geometric).
+    placement : Placement, optional
+        :func:`synth.polygon.place` of the polygons at ``pose``, if already computed.
     """
     del rho
-    wv = mobile.transformed(pose.x, pose.y, pose.phi)
+    pl = place(mobile, fixed, pose.x, pose.y, pose.phi) if placement is None else placement
+    wv = pl.world
     b_found: list[ContactSpec] = []
     a_found: list[ContactSpec] = []
     # type A pairs are tested in the mobile polygon's own frame (gaps and segment positions do not change
     # under the rigid motion), where its edge frames are cached
     wl: list[list[float]] | None = None
     for f, poly in enumerate(fixed):
-        fv = to_frame(poly.vertices, pose.x, pose.y, pose.phi)
+        fv = pl.fixed[f]
         for v, e in _candidates(wv, poly, tol):
             wl = wv.tolist() if wl is None else wl
             if _adjacent_ok(poly.normals[e], wl, v, tol):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -288,6 +289,29 @@ def deepest_inside(arrays: DepthArrays, pts: Array) -> float:
     if not inside.any():
         return 0.0
     return float(_boundary_distance(arrays, pts[inside]).max())
+
+
+class Placement(NamedTuple):
+    """The mobile polygon at a pose: its vertices in {W}, shape ``(n, 2)``, and every fixed polygon's
+    vertices in the mobile frame {T}, stacked (shape ``(sum n_f, 2)``) and per polygon (views)."""
+
+    world: Array
+    fixed_stacked: Array
+    fixed: tuple[Array, ...]
+
+
+def place(mobile: Polygon, fixed: tuple[Polygon, ...], x: float, y: float, phi: float) -> Placement:
+    """:class:`Placement` of ``mobile`` among ``fixed`` at pose ``(x, y, phi)`` (shared by contact detection
+    and the penetration test at the same pose)."""
+    if len(fixed) == 1:
+        stacked = to_frame(fixed[0].vertices, x, y, phi)
+    else:
+        stacked = to_frame(np.vstack([f.vertices for f in fixed]), x, y, phi) if fixed else np.zeros((0, 2))
+    parts, a = [], 0
+    for f in fixed:
+        parts.append(stacked[a:a + f.n])
+        a += f.n
+    return Placement(mobile.transformed(x, y, phi), stacked, tuple(parts))
 
 
 def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:

@@ -29,7 +29,7 @@ from .contact import contact_geometry, gap_and_normal
 from .detect import detect_contacts
 from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from .forward import predict
-from .polygon import deepest_inside, to_frame
+from .polygon import Placement, deepest_inside, place
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .progress import Progress
 from .state import ContactState
@@ -135,14 +135,17 @@ def _key(c: ContactSpec) -> str:
     return f"{c.type}{c.mobile_index}/{c.fixed}.{c.fixed_index}"
 
 
-def penetration_depth(problem: Problem, pose: Pose) -> float:
-    """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length]."""
+def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None = None) -> float:
+    """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length].
+
+    ``placement``: :func:`synth.polygon.place` of the polygons at ``pose``, if already computed.
+    """
     mob = problem.mobile
-    world = mob.transformed(pose.x, pose.y, pose.phi)
+    pl = place(mob, problem.fixed, pose.x, pose.y, pose.phi) if placement is None else placement
     # fixed vertices are tested in the mobile polygon's own frame, where its edge arrays are cached
-    worst = deepest_inside(mob.depth_arrays, to_frame(problem.fixed_vertices, pose.x, pose.y, pose.phi))
+    worst = deepest_inside(mob.depth_arrays, pl.fixed_stacked)
     for f in problem.fixed:
-        worst = max(worst, deepest_inside(f.depth_arrays, world))
+        worst = max(worst, deepest_inside(f.depth_arrays, pl.world))
     return worst
 
 
@@ -259,7 +262,9 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     max_pen = 0.0
     n_amb = 0
     reason, message = "step-limit", f"stopped after {max_steps} steps"
-    pen_here = penetration_depth(world, pose)  # at the pose of the current step
+    pose = Pose.from_generalized(p, problem.rho)  # as the loop computes it, so that ``placed`` is at that pose
+    placed = place(world.mobile, world.fixed, pose.x, pose.y, pose.phi)  # at the pose of the current step
+    pen_here = penetration_depth(world, pose, placed)
     max_pen = pen_here
     with Progress(max_steps, f"simulate {problem.name}", enabled=progress) as bar:
         for i in range(max_steps):
@@ -269,7 +274,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             if err <= goal_tol:
                 reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
                 break
-            found = detect_contacts(world.mobile, world.fixed, pose, 10 * tol, world.mu, problem.rho)
+            found = detect_contacts(world.mobile, world.fixed, pose, 10 * tol, world.mu, problem.rho, placement=placed)
             keyed = [(c.key(), c) for c in found]
             found = [c if mu_of.get(k, c.mu) == c.mu else replace(c, mu=mu_of[k]) for k, c in keyed]
             keys = {k for k, _ in keyed}
@@ -343,7 +348,9 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 return _project(world, keep, q) if keep else q
 
             p_new = advance(1.0)
-            pen = penetration_depth(world, Pose.from_generalized(p_new, problem.rho))
+            pose_new = Pose.from_generalized(p_new, problem.rho)
+            placed = place(world.mobile, world.fixed, pose_new.x, pose_new.y, pose_new.phi)
+            pen = penetration_depth(world, pose_new, placed)
             if pen > 0.5 * tol:
                 lo, hi = 0.0, 1.0
                 for _ in range(40):
@@ -354,7 +361,9 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                         lo = mid
                 p_new = advance(lo)
                 h *= lo
-                pen = penetration_depth(world, Pose.from_generalized(p_new, problem.rho))
+                pose_new = Pose.from_generalized(p_new, problem.rho)
+                placed = place(world.mobile, world.fixed, pose_new.x, pose_new.y, pose_new.phi)
+                pen = penetration_depth(world, pose_new, placed)
             max_pen = max(max_pen, pen)
             pen_here = pen
             p = p_new

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -68,3 +69,28 @@ def test_type_a_contact_needs_the_fixed_vertex_edges_outside_the_mobile_edge():
     assert _found(box, (wedge,)) == {("A", 0, 0, 2)}  # the box's bottom edge 0 on the apex, vertex 2
     inside = Polygon(np.array([[0.0, 0.0], [0.3, 0.4], [-0.3, 0.4]]))  # apex at (0, 0), opening into the box
     assert ("A", 0, 0, 0) not in _found(box, (inside,))
+
+
+@settings(**SETTINGS)
+@given(scenarios(n_contacts=2), st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.1, 0.1))
+def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):
+    """Detection and the penetration test given one precomputed placement (two fixed polygons, stacked and
+    sliced) agree with computing it themselves; the depth equals the scalar point_depth of every vertex of
+    each polygon in the other, placed in {W} by the tests' own rigid motion, at the start and at a nearby,
+    possibly overlapping, pose."""
+    from synth.polygon import place, point_depth
+    from synth.simulation import penetration_depth
+
+    from .strategies import move
+
+    p = sc.problem
+    for pose in (p.start, Pose(p.start.x + dx, p.start.y + dy, p.start.phi + dphi)):
+        pl = place(p.mobile, p.fixed, pose.x, pose.y, pose.phi)
+        assert detect_contacts(p.mobile, p.fixed, pose, p.tol, p.mu, placement=pl) == \
+            detect_contacts(p.mobile, p.fixed, pose, p.tol, p.mu)
+        world = np.array([move(v, pose.x, pose.y, pose.phi) for v in p.mobile.vertices])
+        depths = [point_depth(f.vertices, w) for f in p.fixed for w in world]
+        depths += [point_depth(world, v) for f in p.fixed for v in f.vertices]
+        expected = max(0.0, max(depths))
+        assert penetration_depth(p, pose, pl) == pytest.approx(expected, abs=1e-12)
+        assert penetration_depth(p, pose) == pytest.approx(expected, abs=1e-12)
