@@ -149,7 +149,7 @@ def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None 
     return worst
 
 
-def _project(problem: Problem, specs: list[ContactSpec], p: Array) -> Array:
+def _project(problem: Problem, specs: list[ContactSpec], p: Array | tuple[float, float, float]) -> Array:
     """Newton projection of ``p = (x, y, q)`` onto ``g_k = 0`` for the given contacts: minimum-norm
     steps ``dp = -J^T (J J^T)^-1 g`` with ``J`` the rows ``n'_k`` (least squares when ``J J^T`` is
     singular).
@@ -269,7 +269,6 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     with Progress(max_steps, f"simulate {problem.name}", enabled=progress) as bar:
         for i in range(max_steps):
             bar.update(i)
-            pose = Pose.from_generalized(p, problem.rho)
             err = math.dist(p2t, p.tolist())
             if err <= goal_tol:
                 reason, message = "goal", f"goal reached within {err:.3g} (tolerance {goal_tol:.3g})"
@@ -334,18 +333,20 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             speed_o = math.hypot(*v_o.tolist())
             h = min(dt, err / max(speed_o, 1e-300))
             labels = tuple(names_of.get(k) or names_of.setdefault(k, _key(c)) for k, c in keyed)
-            steps.append(Step(t, pose, u, v_o, labels, tuple(sol.modes),
-                              tuple(float(x) for x in sol.lam_n), tuple(float(x) for x in sol.lam_t), amb,
-                              pen_here))
+            steps.append(Step(t, pose, u, v_o, labels, tuple(sol.modes), tuple(np.asarray(sol.lam_n).tolist()),
+                              tuple(np.asarray(sol.lam_t).tolist()), amb, pen_here))
             if speed_o <= 1e-9 * cmd.speed:
                 reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
                 break
             keep = [c for c, m in zip(active, sol.modes, strict=True) if m != "separate"]
 
-            def advance(frac: float, p: Array = p, v_o: Array = v_o, keep: list[ContactSpec] = keep,
+            pl, vl = p.tolist(), v_o.tolist()
+
+            def advance(frac: float, p: list[float] = pl, v_o: list[float] = vl, keep: list[ContactSpec] = keep,
                         h: float = h) -> Array:
-                q = p + frac * h * v_o
-                return _project(world, keep, q) if keep else q
+                a = frac * h
+                q = (p[0] + a * v_o[0], p[1] + a * v_o[1], p[2] + a * v_o[2])
+                return _project(world, keep, q) if keep else np.array(q)
 
             p_new = advance(1.0)
             pose_new = Pose.from_generalized(p_new, problem.rho)
@@ -366,7 +367,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 pen = penetration_depth(world, pose_new, placed)
             max_pen = max(max_pen, pen)
             pen_here = pen
-            p = p_new
+            p, pose = p_new, pose_new  # ``placed`` is at this pose too
             t += h
     final = Pose.from_generalized(p, problem.rho)
     return SimulationResult(reason, message, steps, final, float(np.linalg.norm(p2 - p)), max_pen, n_amb, method,
