@@ -22,12 +22,11 @@ Array = NDArray[np.float64]
 
 def _candidates(pts: Array, poly: Polygon, tol: float) -> list[tuple[int, int]]:
     """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``poly``'s
-    :attr:`Polygon.segment_map`, in the frame of ``pts``)."""
+    :attr:`Polygon.segment_map`, in the frame of ``pts``): ``|gap| <= tol`` and ``-tol/L <= s <= 1 + tol/L``."""
     M, c, inv_len = poly.segment_map
-    gs = pts @ M - c
     E = inv_len.shape[0]
-    slack = tol * inv_len
-    ok = (np.abs(gs[:, :E]) <= tol) & (gs[:, E:] >= -slack) & (gs[:, E:] <= 1.0 + slack)
+    inside = np.abs(pts @ M - c) <= poly.segment_bounds(tol)
+    ok = inside[:, :E] & inside[:, E:]
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(ok), strict=True)]
 
 

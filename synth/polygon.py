@@ -72,14 +72,25 @@ class Polygon:
 
     @cached_property
     def segment_map(self) -> tuple[Array, Array, Array]:
-        """``(M, c, 1/L)`` with ``p @ M - c = [gap_e(p) | s_e(p)]`` for a point ``p``, shape ``(2, 2n)``: the
-        signed distance from every edge's line (positive outside) and the position along the edge
-        (0 at its start, 1 at its end); ``L`` the edge lengths."""
+        """``(M, c, 1/L)`` with ``p @ M - c = [gap_e(p) | s_e(p) - 1/2]`` for a point ``p``, shape ``(2n,)``:
+        the signed distance from every edge's line (positive outside) and the position along the edge
+        (``s`` = 0 at its start, 1 at its end, so ``|s - 1/2| <= 1/2`` on the segment); ``L`` the edge
+        lengths."""
         a, d, L, nrm = self.edge_frames
         ds = d / (L * L)[:, None]
         M = np.hstack((nrm.T, ds.T))
-        c = np.concatenate(((a * nrm).sum(axis=1), (a * ds).sum(axis=1)))
+        c = np.concatenate(((a * nrm).sum(axis=1), (a * ds).sum(axis=1) + 0.5))
         return M, c, 1.0 / L
+
+    def segment_bounds(self, tol: float) -> Array:
+        """Bounds on ``|p @ M - c|`` (:attr:`segment_map`) for a point within ``tol`` of each edge segment:
+        ``tol`` on the gaps and ``1/2 + tol / L`` on ``s - 1/2``, shape ``(2n,)`` (kept per ``tol``)."""
+        cache: dict[float, Array] = self.__dict__.setdefault("_segment_bounds", {})
+        got = cache.get(tol)
+        if got is None:
+            inv_len = self.segment_map[2]
+            got = cache[tol] = np.concatenate((np.full(inv_len.shape[0], tol), 0.5 + tol * inv_len))
+        return got
 
     @cached_property
     def depth_arrays(self) -> DepthArrays:
