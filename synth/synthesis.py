@@ -160,16 +160,14 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     K = len(modes)
     if solver is None or solver == "daqp":
         pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
-        mi = pa.mi
+        P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
         t0 = time.perf_counter()
-        x, lam, iters = solve_daqp(pa.P, pa.q, pa.C, pa.bu, pa.bl, pa.sense, pa)
+        x, lam, iters = solve_daqp(P, q, C, bu, bl, sense, pa)
         dt = time.perf_counter() - t0
         if x is None:
             raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
         xl = x.tolist()
-        info = checked("daqp", kkt_arrays(pa.P, pa.q, pa.C, None, mi, x, lam, pa.PCq), pa.scale, xl, dt, iters,
-                       1e-6, pa)
-        targets, WG = pa.targets, pa.WG
+        info = checked("daqp", kkt_arrays(P, q, C, None, mi, x, lam, PCq), scale, xl, dt, iters, 1e-6, pa)
     else:
         qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
         x_, info = solve_qp(qp, solver)
