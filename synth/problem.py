@@ -139,11 +139,6 @@ class Problem:
     path: str = "<data>"
 
     @cached_property
-    def fixed_vertices(self) -> NDArray[np.float64]:
-        """Every fixed polygon's vertices stacked, shape ``(sum n_f, 2)``, in {W}."""
-        return np.vstack([f.vertices for f in self.fixed]) if self.fixed else np.zeros((0, 2))
-
-    @cached_property
     def size(self) -> float:
         """Characteristic length: the mobile polygon's diameter [length]."""
         return self.mobile.diameter

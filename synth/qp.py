@@ -130,14 +130,8 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     sticking contacts get target 0.
     """
     cols, meta = reaction_columns_t(state, modes)
-    return np.array(force_targets_t(state, cols, meta, push, beta))
-
-
-def force_targets_t(state: ContactState, cols: list[tuple[float, float, float]], meta: list[tuple[int, str]],
-                    push: float, beta: tuple[float, ...]) -> list[float]:
-    """:func:`force_targets` from the reaction columns (the normal columns are the ``d_k``)."""
-    ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]
-    return target_split(ds, [vec3.norm(d) for d in ds], state.W_rows, push, beta, meta)
+    ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]  # the normal columns are the d_k
+    return np.array(target_split(ds, [vec3.norm(d) for d in ds], state.W_rows, push, beta, meta))
 
 
 def target_split(ds: list[tuple[float, float, float]], dn: list[float], W_rows: tuple[tuple[float, float, float], ...],
@@ -316,9 +310,8 @@ _SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}
 
 
 def bounds_and_sense(mi: int, me: int) -> tuple[Array, NDArray[np.intc]]:
-    """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows, b = 0 in every
-    command QP) and
-    row types, shared per shape (daqp does not write them; tests/test_qp.py)."""
+    """The daqp lower bounds (-1e30 for ``mi`` inequality rows, 0 for ``me`` equality rows, as b = 0 in every
+    command QP) and row types, shared per shape (daqp does not write them; tests/test_qp.py)."""
     got = _SENSES.get((mi, me))
     if got is None:
         bl = np.array([-1e30] * mi + [0.0] * me)

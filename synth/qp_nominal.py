@@ -66,10 +66,10 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[fl
                   [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
     C, bu = pa.C, pa.bu.copy()  # pa.bu is shared between calls (read-only there); the QP's h and b are its own
     qp = CommandQP(pa.P, pa.q, C[:mi], bu[:mi], C[mi:], bu[mi:],
-                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(pa.meta)], [_selector(n)],
+                   [Column(0, k, kind, 3 + j) for j, (k, kind) in enumerate(pa.meta)], [np.eye(3, n)],
                    np.array(pa.targets), command_map=T)
     # daqp's stacked form and the residual scale, from the same lists (see CommandQP.stacked)
-    qp.__dict__["stacked"] = (C, bu, *bounds_and_sense(mi, C.shape[0] - mi))
+    qp.__dict__["stacked"] = (C, bu, pa.bl, pa.sense)
     qp.__dict__["scale"] = pa.scale
     return qp
 
@@ -171,14 +171,3 @@ def _nominal_template(modes: tuple[str, ...]) -> _NominalTemplate:
     flat = np.concatenate((np.arange(n) * (n + 1), n * n + np.array(var, dtype=np.intp),
                            (n + mi + me) * n + np.arange(n)))
     return _NominalTemplate(meta, n, mi, buffer, flat, np.zeros(mi + me), *bounds_and_sense(mi, me))
-
-
-_SELECTORS: dict[int, Array] = {}
-
-
-def _selector(n: int) -> Array:
-    """``[I_3 | 0]``, shape ``(3, n)``: ``v_o = x[:3]`` (shared per size; read, never written)."""
-    V = _SELECTORS.get(n)
-    if V is None:
-        V = _SELECTORS[n] = np.eye(3, n)
-    return V

@@ -44,17 +44,33 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
         whose residuals exceed ``tol`` (scaled).
     """
     name = DEFAULT_SOLVER if solver is None else solver
-    t0 = time.perf_counter()
     if name == "daqp":
         C, bu, bl, sense = qp.stacked
         asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
-        x, lam, iters = solve_daqp(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp)
-    else:
-        x, lam, iters = _solve_qpsolvers(qp, name)
+        x, _, info = solve_daqp_checked(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp.G.shape[0], qp.scale, tol, qp)
+        return x, info
+    t0 = time.perf_counter()
+    x, lam, iters = _solve_qpsolvers(qp, name)
     dt = time.perf_counter() - t0
     if x is None:
         return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
     return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x.tolist(), dt, iters, tol, qp)
+
+
+def solve_daqp_checked(P: Array, q: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc], mi: int,
+                       scale: float, tol: float, problem: Any, PCq: Array | None = None,
+                       zero_rhs: bool = False) -> tuple[Array | None, list[float] | None, SolverInfo]:
+    """:func:`solve_daqp` followed by the KKT check (:func:`kkt_arrays`, :func:`checked`) on the arrays
+    themselves (``mi`` inequality rows first in ``C``): ``(x, x as a list, info)``, or ``(None, None, info)``
+    when infeasible. ``PCq`` and ``zero_rhs`` (``bu`` is all zeros) let the check skip work."""
+    t0 = time.perf_counter()
+    x, lam, iters = solve_daqp(P, q, C, bu, bl, sense, problem)
+    dt = time.perf_counter() - t0
+    if x is None:
+        return None, None, SolverInfo("daqp", "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
+    xl = x.tolist()
+    res = kkt_arrays(P, q, C, None if zero_rhs else bu, mi, x, lam, PCq)
+    return x, xl, checked("daqp", res, scale, xl, dt, iters, tol, problem)
 
 
 def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[float], dt: float,

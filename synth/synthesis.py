@@ -11,7 +11,6 @@ the force split and the push that maximize the smallest normal force, within a p
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -25,7 +24,7 @@ from .forward import predict as _forward_predict
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import CommandQP, build_command_qp, check_presses, force_columns, force_targets, reaction_columns
 from .qp_nominal import build_nominal_qp_t, nominal_parts
-from .qp_solve import checked, kkt_arrays, solve_daqp, solve_qp
+from .qp_solve import solve_daqp_checked, solve_qp
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
@@ -161,22 +160,15 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     if solver is None or solver == "daqp":
         pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
-        t0 = time.perf_counter()
-        x, lam, iters = solve_daqp(P, q, C, bu, bl, sense, pa)
-        dt = time.perf_counter() - t0
-        if x is None:
-            raise SolverError("daqp", "the command QP is infeasible for the nominal contact state")
-        xl = x.tolist()
-        info = checked("daqp", kkt_arrays(P, q, C, None, mi, x, lam, PCq), scale, xl, dt, iters, 1e-6, pa)
+        _, xl, info = solve_daqp_checked(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
         qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
-        x_, info = solve_qp(qp, solver)
-        if x_ is None:
-            raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
-        x = x_
-        xl = x.tolist()
+        x, info = solve_qp(qp, solver)
+        xl = None if x is None else x.tolist()
         targets = qp.targets.tolist()
         WG = [tuple(-qp.command_map[:, j]) for j in range(3, qp.n)]  # type: ignore[index]
+    if xl is None:
+        raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
     # v_c = v_o - sum_j (B^-1 G)_j lam_j
     v0, v1, v2 = xl[0], xl[1], xl[2]
     for w, lj in zip(WG, xl[3:], strict=True):
@@ -294,10 +286,8 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
             return cmd if predict else _without_prediction(cmd)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
-    robust = uncertainty is not None and len(vertex_scenarios(uncertainty, K)) > 1
-    use_margin = maximize_margin or (robust and K == 2)
-    if not robust and not use_margin:
-        return _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, predict)
+    robust = not nominal
+    use_margin = maximize_margin or (robust and K == 2)  # True unless one contact under uncertainty
     su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
     details: dict[str, Any] = {"scenarios": len(su.scenarios), "targets": su.targets.tolist(),
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}

@@ -24,7 +24,9 @@ def _random_spd(rng: np.random.Generator) -> np.ndarray:
     return Q @ np.diag(rng.uniform(0.3, 3.0, 3)) @ Q.T
 
 
-def _qps(sc, seed, stick=False):  # noqa: ANN001, ANN202
+def _random_start(sc, seed):  # noqa: ANN001, ANN202
+    """The scenario's problem with a random SPD damping: ``(rng, problem, start state, v_t)``; draws whose
+    desired motion is ill-posed are skipped."""
     rng = np.random.default_rng(seed)
     pr = replace(sc.problem, damping=_random_spd(rng))
     state = contact_state(pr)
@@ -32,6 +34,11 @@ def _qps(sc, seed, stick=False):  # noqa: ANN001, ANN202
         v_t = desired_velocity(state.contacts, pr.p1, pr.p2, 1.0)
     except IllPosedError:
         assume(False)
+    return rng, pr, state, v_t
+
+
+def _qps(sc, seed, stick=False):  # noqa: ANN001, ANN202
+    rng, pr, state, v_t = _random_start(sc, seed)
     modes = ("stick",) * len(state.contacts) if stick else desired_modes(state.contacts, v_t)
     tg = force_targets(state, modes, 0.7, (1.0, 0.6)[:len(modes)] if len(modes) == 2 else (1.0,))
     general = build_command_qp([state], modes, v_t, tg, push=0.7)
@@ -93,15 +100,9 @@ def test_direct_daqp_agrees_with_osqp_through_qpsolvers(sc, seed):
     4-scenario QP (forces of near-degenerate contacts may differ within OSQP's accuracy)."""
     from synth.scenarios import Scenario, perturb_state
 
-    rng = np.random.default_rng(seed)
-    pr = replace(sc.problem, damping=_random_spd(rng))
-    s0 = contact_state(pr)
+    rng, pr, s0, v_t = _random_start(sc, seed)
     states = [s0] + [perturb_state(s0, Scenario(float(rng.uniform(0.1, 0.5)), (0.01, -0.01), (0.001, 0.0)))
                      for _ in range(3)]
-    try:
-        v_t = desired_velocity(s0.contacts, pr.p1, pr.p2, 1.0)
-    except IllPosedError:
-        assume(False)
     modes = desired_modes(s0.contacts, v_t)
     qp = build_command_qp(states, modes, v_t, force_targets(s0, modes, 0.5, (1.0, 1.0)), push=0.5)
     xd, info_d = solve_qp(qp)
@@ -197,13 +198,7 @@ def test_command_qp_encodes_the_predicted_motion_and_forces(sc, seed, S, which):
     from synth.qp import reaction_columns
     from synth.scenarios import Scenario, perturb_state
 
-    rng = np.random.default_rng(seed)
-    pr = replace(sc.problem, damping=_random_spd(rng))
-    s0 = contact_state(pr)
-    try:
-        v_t = desired_velocity(s0.contacts, pr.p1, pr.p2, 1.0)
-    except IllPosedError:
-        assume(False)
+    rng, pr, s0, v_t = _random_start(sc, seed)
     K = len(s0.contacts)
     modes = {"desired": desired_modes(s0.contacts, v_t), "stick": ("stick",) * K,
              "mixed": ("stick", "slide-")[:K]}[which]
