@@ -47,7 +47,7 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
     if name == "daqp":
         C, bu, bl, sense = qp.stacked
         asc = np.ascontiguousarray  # daqp reads the buffers as C-ordered (a strided view would be misread)
-        x, _, info = solve_daqp_checked(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp.G.shape[0], qp.scale, tol, qp)
+        x, _, info = solve_daqp(asc(qp.P), asc(qp.q), C, bu, bl, sense, qp.G.shape[0], qp.scale, tol, qp)
         return x, info
     t0 = time.perf_counter()
     x, lam, iters = _solve_qpsolvers(qp, name)
@@ -57,20 +57,32 @@ def solve_qp(qp: CommandQP, solver: str | None = None, *, tol: float = 1e-6) -> 
     return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x.tolist(), dt, iters, tol, qp)
 
 
-def solve_daqp_checked(P: Array, q: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc], mi: int,
-                       scale: float, tol: float, problem: Any, PCq: Array | None = None,
-                       zero_rhs: bool = False) -> tuple[Array | None, list[float] | None, SolverInfo]:
-    """:func:`solve_daqp` followed by the KKT check (:func:`kkt_arrays`, :func:`checked`) on the arrays
-    themselves (``mi`` inequality rows first in ``C``): ``(x, x as a list, info)``, or ``(None, None, info)``
-    when infeasible. ``PCq`` and ``zero_rhs`` (``bu`` is all zeros) let the check skip work."""
+def solve_daqp(P: Array, q: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc], mi: int,
+               scale: float, tol: float, problem: Any, PCq: Array | None = None,
+               zero_rhs: bool = False) -> tuple[Array | None, list[float] | None, SolverInfo]:
+    """``min 1/2 x'Px + q'x`` s.t. ``bl <= C x <= bu`` (rows typed by ``sense``, the ``mi`` inequality rows
+    first) with daqp on C-ordered arrays, then the KKT check (:func:`kkt_arrays`, :func:`checked`).
+
+    Returns ``(x, x as a list, info)``, or ``(None, None, info)`` when daqp reports the QP infeasible.
+    ``PCq`` and ``zero_rhs`` (``bu`` is all zeros) let the check skip work. Raises SolverError for any
+    other daqp failure (exit flags in ``_DAQP_FAILURES``), an exception, or a failed check.
+    """
+    import daqp
+
     t0 = time.perf_counter()
-    x, lam, iters = solve_daqp(P, q, C, bu, bl, sense, problem)
+    try:
+        x, _, flag, out = daqp.solve(P, q, C, bu, bl, sense)
+    except Exception as exc:  # backend errors become synth's own
+        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", problem) from exc
     dt = time.perf_counter() - t0
-    if x is None:
-        return None, None, SolverInfo("daqp", "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
+    if flag == -1:
+        return None, None, SolverInfo("daqp", "infeasible", float("nan"), float("nan"), float("nan"), dt,
+                                      out["iterations"])
+    if flag <= 0:
+        raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", problem)
     xl = x.tolist()
-    res = kkt_arrays(P, q, C, None if zero_rhs else bu, mi, x, lam, PCq)
-    return x, xl, checked("daqp", res, scale, xl, dt, iters, tol, problem)
+    res = kkt_arrays(P, q, C, None if zero_rhs else bu, mi, x, out["lam"], PCq)
+    return x, xl, checked("daqp", res, scale, xl, dt, out["iterations"], tol, problem)
 
 
 def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[float], dt: float,
@@ -91,26 +103,6 @@ _DAQP_FAILURES = {-2: "the active-set method cycled", -3: "the QP is unbounded b
                   -4: "the iteration limit was reached", -5: "the Hessian is not positive definite",
                   -6: "the equality constraints over-determine the problem", -7: "the time limit was reached",
                   -8: "the problem type is not supported"}
-
-
-def solve_daqp(H: Array, f: Array, C: Array, bu: Array, bl: Array, sense: NDArray[np.intc],
-               problem: Any = None) -> tuple[Array | None, Array | None, int | None]:
-    """``min 1/2 x'Hx + f'x`` s.t. ``bl <= C x <= bu`` (rows typed by ``sense``) with daqp, on C-ordered
-    arrays. Returns ``(x, lam, iterations)``, ``(None, None, iterations)`` if infeasible.
-
-    Raises SolverError for any other daqp failure (exit flags in ``_DAQP_FAILURES``) or exception.
-    """
-    import daqp
-
-    try:
-        x, _, flag, out = daqp.solve(H, f, C, bu, bl, sense)
-    except Exception as exc:  # backend errors become synth's own
-        raise SolverError("daqp", f"raised {type(exc).__name__}: {exc}", problem) from exc
-    if flag > 0:
-        return x, out["lam"], out["iterations"]
-    if flag == -1:
-        return None, None, out["iterations"]
-    raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", problem)
 
 
 def _solve_qpsolvers(qp: CommandQP, name: str) -> tuple[Array | None, Array | None, int | None]:

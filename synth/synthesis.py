@@ -24,7 +24,7 @@ from .forward import predict as _forward_predict
 from .problem import ContactSpec, Pose, Problem, Uncertainty
 from .qp import CommandQP, build_command_qp, check_presses, force_columns, force_targets, reaction_columns
 from .qp_nominal import build_nominal_qp_t, nominal_parts
-from .qp_solve import solve_daqp_checked, solve_qp
+from .qp_solve import solve_daqp, solve_qp
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
@@ -160,7 +160,7 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     if solver is None or solver == "daqp":
         pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
-        _, xl, info = solve_daqp_checked(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
+        _, xl, info = solve_daqp(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
         qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
         x, info = solve_qp(qp, solver)
