@@ -92,63 +92,46 @@ def _parse_vec(text: str, what: str) -> Any:
     return np.array(parts)
 
 
-def _command_for(problem: Any, args: argparse.Namespace) -> Any:
-    if args.method == "closed-form":
-        from .closed_form import closed_form_command
-
-        return closed_form_command(problem, paper_literal=getattr(args, "paper_literal", False))
-    from .synthesis import synthesize
-
-    return synthesize(problem, solver=args.solver, nominal=args.nominal,
-                      maximize_margin=True if getattr(args, "maximize_margin", False) else None)
-
-
 def cmd_command(args: argparse.Namespace) -> int:
-    """Compute a command and print it with its prediction and margins."""
-    from .robustness import margins_from_state
-    from .state import contact_state
+    """Compute a command and print it with its prediction and margins; exit 0 only when it is guaranteed."""
+    from .assessment import assess
 
     problem = _load(args.file)
-    cmd = _command_for(problem, args)
-    m = margins_from_state(contact_state(problem), cmd.v_c, cmd.desired_modes, size=problem.size)
-    d = cmd.to_dict()
-    d["margins"] = m.to_dict()
+    method = "max-margin" if args.objective == "max-margin" else args.method
+    if args.paper_literal:
+        method = "paper-literal"
+    a = assess(problem, method, solver=args.solver, nominal=args.nominal,
+               maximize_margin=True if args.maximize_margin else None)
+    if a.command is None:
+        assert a.error is not None
+        raise a.error
     if args.json:
-        print(json.dumps(d, indent=2))
-        return 0
-    from .report_text import command_text
+        print(json.dumps(a.to_dict(), indent=2))
+    else:
+        from .report_text import command_text
 
-    print(command_text(problem, cmd, m))
-    return 0
+        print(command_text(problem, a))
+    return 0 if a.guaranteed else 3
 
 
 def cmd_margins(args: argparse.Namespace) -> int:
-    """Closed-form and QP commands side by side with their margins."""
-    from .closed_form import closed_form_command
-    from .errors import SynthError
-    from .robustness import margins_from_state
-    from .state import contact_state
-    from .synthesis import synthesize
+    """The closed-form, tracking-QP and max-margin commands side by side with their margins."""
+    from .assessment import assess
 
     problem = _load(args.file)
-    state = contact_state(problem)
     out: dict[str, Any] = {}
-    for name, make in (("closed-form", lambda: closed_form_command(problem)),
-                       ("qp", lambda: synthesize(problem, solver=args.solver))):
-        try:
-            c = make()
-        except SynthError as exc:
-            out[name] = {"error": str(exc)}
-            continue
-        out[name] = {"v_c": _vec(c.v_c), "desired_modes": list(c.desired_modes),
-                     "margins": margins_from_state(state, c.v_c, c.desired_modes, size=problem.size).to_dict()}
+    every = True
+    for name in ("closed-form", "qp", "max-margin"):
+        a = assess(problem, name, solver=args.solver)
+        out[name] = a.to_dict()
+        every = every and a.guaranteed
     if args.json:
         print(json.dumps(out, indent=2))
-        return 0
-    from .report_text import margins_table
+    else:
+        from .report_text import margins_table
 
-    print(margins_table(problem, out))
-    return 0
+        print(margins_table(problem, out))
+    return 0 if every else 3
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -204,9 +187,10 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
     problem = _load(args.file)
     pred = predict(contact_state(problem), args.velocity)
+    code = 0 if pred.status == "unique" else 3
     if args.json:
         print(json.dumps(pred.to_dict(), indent=2))
-        return 0
+        return code
 
     def num(x: float) -> str:
         return f"{x:.6g}" if abs(x) > 1e-12 else "0"
@@ -236,7 +220,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
         print(f"  reaction (F_x, F_y, tau/rho) = {vec(sol.reaction)}")
         if sol.v_o_range is not None:
             print("  v_o ranges: " + ", ".join(f"{c} in {rng(r)}" for c, r in zip("xyq", sol.v_o_range, strict=True)))
-    return 0
+    return code
 
 
 def _velocity_arg(text: str) -> Any:
@@ -339,10 +323,20 @@ def cmd_task(args: argparse.Namespace) -> int:
     return 0 if res.success else 3
 
 
+EXIT_STATUS = """exit status:
+  0  success: the command's predicted outcome is unique and in the desired modes (command, margins: every
+     command; predict: a unique outcome; simulate, task: the goal was reached; check, compare: every file ok)
+  1  bad input or a failed solve (the message names the file, field or option)
+  2  usage error
+  3  a result was computed but is not guaranteed (ambiguous outcome, other modes, no solution, goal not
+     reached); the output still shows it"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``synth``."""
     p = argparse.ArgumentParser(prog="synth", description="Velocity commands for compliant planar "
-                                "motions with friction (Rosell, Basañez, Suárez), checked by an exact forward model.")
+                                "motions with friction (Rosell, Basañez, Suárez), checked by an exact forward model.",
+                                epilog=EXIT_STATUS, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -372,6 +366,9 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Compute the commanded velocity (QP by default, or the paper's closed form).")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--method", choices=["qp", "closed-form"], default="qp")
+    s.add_argument("--objective", choices=["tracking", "max-margin"], default="tracking",
+                   help="qp: follow the desired motion (tracking) or maximize the certified uncertainty scale "
+                   "within the push budget (max-margin, seconds)")
     s.add_argument("--nominal", action="store_true", help="ignore [uncertainty]")
     s.add_argument("--solver", default=None, help="qpsolvers backend (default daqp)")
     s.add_argument("--maximize-margin", action="store_true", help="two contacts: maximize the smaller normal force")
@@ -379,8 +376,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_command)
 
-    s = sub.add_parser("margins", help="closed-form and QP margins side by side",
-                       description="Robustness margins of the closed-form and the QP commands.")
+    s = sub.add_parser("margins", help="closed-form, QP and max-margin margins side by side",
+                       description="Robustness margins of the closed-form, tracking-QP and max-margin commands: "
+                       "each is a guarantee (the outcome is unique and in the desired modes throughout; "
+                       "docs/margins.md). Exit code 0 when every command is guaranteed, 3 otherwise.")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--solver", default=None)
     s.add_argument("--json", action="store_true")

@@ -4,6 +4,17 @@ One contact (Prop. 6): ``v_f = -push * e_minus`` if ``v_t . t_p > 0``, else ``-p
 Two contacts (Prop. 8): ``v_f = -push * unit(beta_i e_i + beta_j e_j)`` with each ``e_k`` chosen
 the same way. Cone edges are ``unit(n' +- mu v_f)`` from the unnormalized ``n'``;
 ``paper_literal=True`` reproduces the printed formulas (eq. 12 as printed, cone from ``n_hat``).
+
+**Ties.** ``v_t`` lies in the contact's tangent plane, where ``v_f . v_t = (v_f . t_p)(v_t . t_p)`` and
+``v_f . t_p = (rho^2 + n_q^2 + v_q^2) / (rho |n' x t_r|) > 0``: the rule of Prop. 6 is the sign of the
+contact point's sliding speed. When the desired motion is a pure rotation about the contact point,
+``v_t . t_p`` is zero and only round-off picks an edge (a 1e-12 change of the input would flip the
+command). synth calls a contact tied when its sliding speed is below the stick tolerance
+(:data:`synth.command.STICK_REL_TOL`, relative to ``|v_t| |v_f|``): the contact is to stick, and the tie
+goes to Prop. 6's "otherwise" branch, ``e_plus``, every time (the reaction on the cone's boundary: no
+friction reserve, which the QP's aim at the cone's axis ``n'`` provides); the command says so
+(``details["tie"]``, ``details["ties"]``). ``paper_literal=True`` keeps the printed test on ``v_t . t_p``
+with its round-off.
 """
 
 from __future__ import annotations
@@ -12,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import Command, desired_velocity_t, mode_of_slip
+from .command import PRESS_TOL, Command, desired_velocity_t, mode_of_slip
 from .errors import IllPosedError
 from .problem import ContactSpec, Pose, Problem
 from .state import ContactState, contact_state
@@ -55,19 +66,30 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     senses = []
     edges = []
     modes = []
+    ties = []
     vtn = vec3.norm(v_t)
     for k, geo in enumerate(contacts):
         g = geo.scalars
         npr, vf = g.n_prime, g.v_f
-        modes.append(mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf)))
-        # t_p is a positive multiple of n' x t_r
-        sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
-        base = vec3.scale(1.0 / vec3.norm(npr), npr) if paper_literal else npr
+        mode = mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf))
+        modes.append(mode)
+        nn = vec3.norm(npr)
+        if paper_literal:
+            # the printed rule: e_minus if v_t . t_p > 0 (t_p a positive multiple of n' x t_r), else e_plus
+            sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
+        else:
+            # v_t lies in the tangent plane, where v_f . v_t = (v_f . t_p)(v_t . t_p) with v_f . t_p > 0: the
+            # rule of Prop. 6 is the sign of the sliding speed, and its tie (a pure rotation about the contact
+            # point, v_t . t_p = 0 up to round-off) is a sticking contact, given Prop. 6's "otherwise": e_plus
+            sense = -1 if mode == "slide+" else +1
+        if mode == "stick":
+            ties.append(k)
+        base = vec3.scale(1.0 / nn, npr) if paper_literal else npr
         e = vec3.axpy(sense * g.mu, vf, base)
         e = vec3.scale(1.0 / vec3.norm(e), e)
         ne = vec3.dot(npr, e)
-        if ne <= 0:
-            name = "e_minus" if sense < 0 else "e_plus"
+        if ne <= PRESS_TOL * nn:
+            name = _EDGE_NAMES[sense]
             raise IllPosedError(
                 f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
                 "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
@@ -91,7 +113,8 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
 
         predicted = forward_predict(state, v_c)
     return Command(method, v_c, vecs[1], vecs[2], tuple(modes), predicted,
-                   details={"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push, "speed": speed})
+                   details={"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push, "speed": speed,
+                            "tie": bool(ties), "ties": ties})
 
 
 _EDGE_NAMES = {-1: "e_minus", 1: "e_plus"}

@@ -25,6 +25,10 @@ Array = NDArray[np.float64]
 #: Relative sliding speed below which a contact's desired mode is "stick".
 STICK_REL_TOL = 1e-9
 
+#: Relative size of ``n'^T B^-1 d`` (against ``|n'| |B^-1 d|``) at or below which a sliding contact's
+#: reaction along its cone edge ``d`` does not press it (the closed form and the QP refuse such a mode).
+PRESS_TOL = 1e-12
+
 
 class SolverInfo(NamedTuple):
     """How a QP was solved: backend, status, KKT residuals and wall time [s]."""
@@ -85,6 +89,8 @@ class Command:
             "desired_modes": list(self.desired_modes),
             "predicted": None if self.predicted is None else self.predicted.to_dict(),
             "solver": None if self.solver is None else self.solver.to_dict(),
+            "tie": bool(self.details.get("tie", False)),
+            "ties": list(self.details.get("ties", [])),
         }
 
 

@@ -17,7 +17,16 @@ from .contact import contact_geometry
 from .detect import detect_contacts
 from .errors import ProblemFileError
 from .polygon import Polygon, penetration, polygon_defects
-from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty, is_spd
+from .problem import (
+    MAX_DAMPING_CONDITION,
+    CommandSpec,
+    ContactSpec,
+    Pose,
+    Problem,
+    Uncertainty,
+    damping_condition,
+    is_spd,
+)
 
 TOP_KEYS = {"name", "mu", "rho", "damping", "mobile", "fixed", "start", "goal", "contacts", "command",
             "uncertainty"}
@@ -221,12 +230,18 @@ def _damping(rd: FieldReader, value: Any) -> np.ndarray:
         if len(value) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in value):
             raise rd.fail("damping", f"must be a number b (B = b I) or a 3x3 list of numbers, got {value!r}")
         B = np.array([[rd.number(x, f"damping[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(value)])
-        if not np.allclose(B, B.T, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(B))))):
+        if not np.allclose(B, B.T, rtol=0, atol=1e-12 * float(np.max(np.abs(B)))):
             raise rd.fail("damping", f"= {value!r} is not symmetric; B must be symmetric positive definite")
         if not is_spd(B):
             ev = np.linalg.eigvalsh(B)
             raise rd.fail("damping", f"= {value!r} is not positive definite (eigenvalues "
                           f"{np.round(ev, 6).tolist()}); B must be symmetric positive definite")
+        cond = damping_condition(B)
+        if cond > MAX_DAMPING_CONDITION:
+            raise rd.fail("damping", f"= {value!r} has condition number {cond:.3g} > {MAX_DAMPING_CONDITION:g}: "
+                          "B^-1 (the robot's compliance) would be computed with fewer than 8 correct digits, and "
+                          "the command would be meaningless; rescale the rotational part (q = rho phi) or the "
+                          "stiffest direction so that the eigenvalues of B are within a factor 1e8")
         B.setflags(write=False)
         return B
     b = rd.number(value, "damping")

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
-from .command import SLIDING_SENSE
+from .command import PRESS_TOL, SLIDING_SENSE
 from .errors import IllPosedError
 from .state import ContactState
 
@@ -298,12 +298,41 @@ def _layout(modes: tuple[str, ...], S: int) -> _Layout:
         tuple(Column(s, k, kind, 3 + s * m + j) for s in range(S) for j, (k, kind) in enumerate(kinds)))
 
 
-def check_presses(k: int, mode: str, n_W_d: float) -> None:
-    """Raise IllPosedError when sliding contact ``k``'s reaction along its cone edge ``d = n' - sigma mu v_f``
-    does not press it: ``n'^T B^-1 d <= 0`` (given as ``n_W_d``)."""
-    if n_W_d <= 0:
-        raise IllPosedError(f"contact {k}: sliding {mode} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) <= 0, "
-                            "pushing along the cone edge does not press the contact")
+WRows = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+def check_presses(k: int, mode: str, n_W_d: float, scale: float = 1.0) -> None:
+    """Raise IllPosedError when one sliding contact ``k``'s reaction along its cone edge ``d = n' - sigma mu v_f``
+    does not press it: ``n'^T B^-1 d <= PRESS_TOL |n'| |B^-1 d|`` (``n_W_d``, ``scale = |n'| |B^-1 d|``).
+
+    For one contact this is exact: with ``v_c = v_t - B^-1 d lam`` (``lam >= 0``) the normal speed of the
+    free motion is ``n' . v_c = -lam n'^T B^-1 d >= 0``, so separating is a solution beside the desired
+    sliding one whatever the force: the outcome is never unique.
+    """
+    if n_W_d <= PRESS_TOL * scale:
+        raise IllPosedError(f"contact {k}: sliding {mode} is ill-posed: n'^T B^-1 (n' - sigma mu v_f) = {n_W_d:.3g} "
+                            "<= 0, pushing along the cone edge does not press the contact (separating is always "
+                            "a solution too)")
+
+
+def check_pair_presses(contacts: Any, ds: list[tuple[float, float, float]],
+                       Wds: list[tuple[float, float, float]]) -> None:
+    """Raise IllPosedError when two sliding contacts can never both be pressed.
+
+    The pair's mode matrix is ``M_ij = n'_i^T B^-1 d_j`` (``d_j`` contact ``j``'s sliding cone edge,
+    ``Wds[j] = B^-1 d_j``). A command ``v_c = v_t - B^-1 (lam_1 d_1 + lam_2 d_2)``, ``lam >= 0``, has free
+    normal speeds ``n'_i . v_c = -(M lam)_i``; when every entry of ``M`` is ``<= 0`` both are ``>= 0`` for
+    every split, so separating from both contacts is always a solution too and no command gives a unique
+    outcome. Otherwise (even when one contact alone would not be pressed, ``M_kk <= 0``) some split can
+    be unique and the forward model judges the command (no a priori refusal).
+    """
+    M = [[vec3.dot(contacts[i].scalars.n_prime, Wds[j]) for j in range(2)] for i in range(2)]
+    scale = max(vec3.norm(contacts[i].scalars.n_prime) * vec3.norm(Wds[j]) for i in range(2) for j in range(2))
+    if all(M[i][j] <= PRESS_TOL * scale for i in range(2) for j in range(2)):
+        raise IllPosedError(
+            "the two sliding contacts are ill-posed as a pair: every entry of M_ij = n'_i^T B^-1 d_j is <= 0 "
+            f"({[[round(x, 6) for x in r] for r in M]}), so no split of the contact forces presses either "
+            "contact (separating from both is always a solution too)")
 
 
 _SENSES: dict[tuple[int, int], tuple[Array, NDArray[np.intc]]] = {}

@@ -16,7 +16,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .command import SLIDING_SENSE
-from .qp import Array, Column, CommandQP, bounds_and_sense, check_presses, force_columns, target_split
+from .qp import (
+    PRESS_TOL,
+    Array,
+    Column,
+    CommandQP,
+    WRows,
+    bounds_and_sense,
+    check_pair_presses,
+    check_presses,
+    force_columns,
+    target_split,
+)
 from .state import ContactState
 
 
@@ -58,9 +69,10 @@ class NominalParts(NamedTuple):
 
 def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
                        force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
-                       targets: list[float] | None = None) -> CommandQP:
+                       targets: list[float] | None = None, W_rows: WRows | None = None) -> CommandQP:
     """:func:`build_nominal_qp` on plain floats: :func:`nominal_parts` as a :class:`CommandQP`."""
-    pa = nominal_parts(state, modes, vt, push=push, force_weight=force_weight, beta=beta, targets=targets)
+    pa = nominal_parts(state, modes, vt, push=push, force_weight=force_weight, beta=beta, targets=targets,
+                       W_rows=W_rows)
     n, mi, WG = pa.P.shape[0], pa.mi, pa.WG
     T = np.array([[1.0, 0.0, 0.0] + [-w[0] for w in WG], [0.0, 1.0, 0.0] + [-w[1] for w in WG],
                   [0.0, 0.0, 1.0] + [-w[2] for w in WG]])
@@ -76,14 +88,18 @@ def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[fl
 
 def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
                   force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
-                  targets: list[float] | None = None) -> NominalParts:
+                  targets: list[float] | None = None, W_rows: WRows | None = None) -> NominalParts:
     """The nominal QP's arrays on plain floats (the control-rate path), one pass over the contacts.
 
-    Without ``targets`` they are :func:`force_targets` with weights ``beta``. Raises IllPosedError
-    (see :func:`check_presses`) for a sliding contact whose reaction does not press it.
+    Without ``targets`` they are :func:`force_targets` with weights ``beta``. ``W_rows`` replaces
+    ``state.W_rows`` (``B^-1``), e.g. by ``B^-1`` in normalized units (:mod:`synth.synthesis`).
+    Raises IllPosedError (see :func:`check_presses`) for one sliding contact whose reaction does not
+    press it, or two whose reactions can never press either (:func:`check_pair_presses`).
     """
-    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = state.W_rows
+    rows = state.W_rows if W_rows is None else W_rows
+    (W00, W01, W02), (W10, W11, W12), (W20, W21, W22) = rows
     contacts = state.contacts
+    single = len(modes) == 1
     tp = _nominal_template(modes)
     meta = tp.meta
     WG: list[tuple[float, float, float]] = []  # W d per reaction column d
@@ -103,14 +119,20 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
         ds.append(d)
         dn.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
         if sig != 0:
-            if n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2] <= 0:
-                check_presses(k, mo, n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2])
+            if single:
+                nWd = n0 * Wd[0] + n1 * Wd[1] + n2 * Wd[2]
+                if nWd <= PRESS_TOL * math.sqrt((n0 * n0 + n1 * n1 + n2 * n2)
+                                                * (Wd[0] * Wd[0] + Wd[1] * Wd[1] + Wd[2] * Wd[2])):
+                    check_presses(k, mo, nWd, math.sqrt((n0 * n0 + n1 * n1 + n2 * n2)
+                                                        * (Wd[0] * Wd[0] + Wd[1] * Wd[1] + Wd[2] * Wd[2])))
             vals += (n0, n1, n2, -sig * f0, -sig * f1, -sig * f2)
         else:
             WG.append((W00 * f0 + W01 * f1 + W02 * f2, W10 * f0 + W11 * f1 + W12 * f2, W20 * f0 + W21 * f1 + W22 * f2))
             vals += (n0, n1, n2, f0, f1, f2, -g.mu, -g.mu)
+    if len(modes) == 2 and SLIDING_SENSE[modes[0]] != 0 and SLIDING_SENSE[modes[1]] != 0:
+        check_pair_presses(contacts, ds, WG)
     if targets is None:
-        tg = target_split(ds, dn, state.W_rows, push, beta if len(modes) == 2 else (1.0,) * len(modes), meta)
+        tg = target_split(ds, dn, rows, push, beta if len(modes) == 2 else (1.0,) * len(modes), meta)
     else:
         tg = targets
     tmax = max(max(tg), -min(tg))

@@ -40,7 +40,7 @@ from typing import Any
 SIM_METHODS: tuple[str, ...] = ("closed-form", "qp")
 
 #: Labels of the three commands.
-LABELS = {"closed-form": "closed form", "qp": "QP", "paper-literal": "paper-literal"}
+LABELS = {"closed-form": "closed form", "qp": "QP", "max-margin": "max-margin", "paper-literal": "paper-literal"}
 
 
 # --------------------------------------------------------------------------------------------
@@ -102,6 +102,7 @@ class CommandInfo:
     status: str = ""
     solutions: list[SolutionInfo] = field(default_factory=list)
     desired_ok: bool = False
+    guaranteed: bool = False
     deviation: float = math.nan
     margins: dict[str, Any] | None = None
     margins_error: ErrorInfo | None = None
@@ -169,6 +170,7 @@ class ProblemReport:
     desired_error: ErrorInfo | None = None
     closed_form: CommandInfo = field(default_factory=lambda: CommandInfo("closed-form"))
     qp: CommandInfo = field(default_factory=lambda: CommandInfo("qp"))
+    max_margin: CommandInfo = field(default_factory=lambda: CommandInfo("max-margin"))
     literal: CommandInfo = field(default_factory=lambda: CommandInfo("paper-literal"))
     qp_nominal_v_c: list[float] | None = None
     qp_nominal_error: ErrorInfo | None = None
@@ -268,24 +270,25 @@ def _floats(a: Any) -> list[float]:
     return [float(x) for x in a]
 
 
-def _command_info(method: str, make: Callable[[], Any], v_t_desired: Any, modes_desired: Sequence[str],
-                  state: Any, size: float, with_margins: bool) -> tuple[CommandInfo, Any]:
-    """Run ``make()`` (a command), record its forward outcome and, if asked, its margins."""
+def _command_info(problem: Any, method: str, v_t_desired: Any, modes_desired: Sequence[str], solver: str | None,
+                  with_margins: bool) -> tuple[CommandInfo, Any]:
+    """Assess one method's command (:func:`synth.assessment.assess`) and record its forward outcome and margins."""
     import numpy as np
 
-    from .errors import SynthError
-    from .robustness import margins_from_state
+    from .assessment import assess
 
     info = CommandInfo(method)
-    try:
-        cmd = make()
-    except SynthError as exc:
-        info.error = ErrorInfo.of(exc)
+    a = assess(problem, method, solver=solver, with_margins=with_margins)
+    if a.command is None:
+        assert a.error is not None
+        info.error = ErrorInfo.of(a.error)
         return info, None
+    cmd = a.command
     info.v_c, info.v_t, info.v_f = _floats(cmd.v_c), _floats(cmd.v_t), _floats(cmd.v_f)
     info.desired_modes = list(cmd.desired_modes)
     info.details = {k: v for k, v in cmd.details.items() if k in ("edges", "scenarios", "robust", "beta",
-                                                                   "normal_force_margin", "auto_margin")}
+                                                                   "normal_force_margin", "auto_margin", "tie",
+                                                                   "candidate", "why")}
     if cmd.solver is not None:
         info.details["solver"] = f"{cmd.solver.name} ({cmd.solver.status})"
     pred = cmd.predicted
@@ -302,14 +305,12 @@ def _command_info(method: str, make: Callable[[], Any], v_t_desired: Any, modes_
                                                bool(s.indeterminate), s.v_o_range is not None, dev, ang, ratio))
         info.deviation = max(devs) if devs else math.nan
         info.desired_ok = bool(modes_desired) and any(list(s.modes) == list(modes_desired) for s in pred.solutions)
-    if with_margins:
-        try:
-            m = margins_from_state(state, cmd.v_c, cmd.desired_modes, size=size)
-            info.margins = asdict(m)
-            info.margins["mu_interval"] = list(m.mu_interval)
-            info.margins["modes"] = list(m.modes)
-        except SynthError as exc:
-            info.margins_error = ErrorInfo.of(exc)
+        info.guaranteed = (bool(modes_desired) and pred.status == "unique"
+                           and list(pred.solutions[0].modes) == list(modes_desired))
+    if a.margins is not None:
+        info.margins = a.margins.to_dict()
+    elif a.margins_error is not None:
+        info.margins_error = ErrorInfo.of(a.margins_error)
     return info, cmd
 
 
@@ -376,7 +377,6 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
 def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     import numpy as np
 
-    from .closed_form import closed_form_command
     from .command import desired_modes, desired_velocity
     from .errors import SynthError
     from .problem_file import load_problem
@@ -412,13 +412,11 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     except SynthError as exc:
         rep.desired_error = ErrorInfo.of(exc)
     cmds: dict[str, Any] = {}
-    rep.closed_form, cmds["closed-form"] = _command_info(
-        "closed-form", lambda: closed_form_command(problem), v_t, rep.desired_modes, state, problem.size, True)
-    rep.qp, cmds["qp"] = _command_info(
-        "qp", lambda: synthesize(problem, solver=solver), v_t, rep.desired_modes, state, problem.size, True)
-    rep.literal, cmds["paper-literal"] = _command_info(
-        "paper-literal", lambda: closed_form_command(problem, paper_literal=True), v_t, rep.desired_modes,
-        state, problem.size, False)
+    rep.closed_form, cmds["closed-form"] = _command_info(problem, "closed-form", v_t, rep.desired_modes, solver, True)
+    rep.qp, cmds["qp"] = _command_info(problem, "qp", v_t, rep.desired_modes, solver, True)
+    rep.max_margin, cmds["max-margin"] = _command_info(problem, "max-margin", v_t, rep.desired_modes, solver, True)
+    rep.literal, cmds["paper-literal"] = _command_info(problem, "paper-literal", v_t, rep.desired_modes, solver,
+                                                       False)
     if u is not None:
         try:
             rep.qp_nominal_v_c = _floats(synthesize(problem, solver=solver, nominal=True, predict=False).v_c)
@@ -443,7 +441,7 @@ def _draw(rep: ProblemReport, problem: Any, v_t: Any, cmds: dict[str, Any], resu
     def situation() -> Any:
         fig = plot.draw_contact_situation(problem)
         arrows = [] if v_t is None else [("v_t (desired)", v_t, "#000000")]
-        colors = {"closed-form": "#1f77b4", "qp": "#9467bd", "paper-literal": "#8c564b"}
+        colors = {"closed-form": "#1f77b4", "qp": "#9467bd", "max-margin": "#2ca02c", "paper-literal": "#8c564b"}
         arrows += [(f"v_c {LABELS[k]}", c.v_c, colors[k]) for k, c in cmds.items() if c is not None]
         plot.draw_command_arrows(fig.axes[0], problem, arrows)
         return fig
@@ -748,8 +746,9 @@ def _forward_cell(c: CommandInfo, key: str) -> Cell:
     if c.status == "unique" and not c.desired_ok:
         text += " " + _mark(False) + " " + _modes(c.solutions[0].modes)
     else:
-        text += " " + _mark(c.desired_ok)
-    cls = "ok" if c.status == "unique" and c.desired_ok else "bad"
+        # a check mark only for a guarantee: unique and in the desired modes (an ambiguous outcome is not)
+        text += " " + _mark(c.guaranteed)
+    cls = "ok" if c.guaranteed else "bad"
     return Cell(text, cls, "; ".join(_modes(s.modes) for s in c.solutions), key)
 
 
@@ -760,11 +759,13 @@ def _margin_cell(c: CommandInfo, name: str, key: str, fmt: str = ".3g") -> Cell:
         return Cell("error", "err", c.margins_error.short(), key)
     m = c.margins
     if m is None or not m["holds"]:
-        return Cell("fails", "bad", "the desired modes do not hold at the nominal state", key)
+        return Cell("not guaranteed", "bad", "the outcome at the nominal state is not unique and desired", key)
     v = m[name]
     if name == "mu_interval":
         lo, hi = (0.0 if abs(x) < 1e-12 else x for x in v)  # rounding noise of the exact interval
-        return Cell(f"[{num(lo, '.2g')}, {num(hi, '.2g')}]", "num", "exact" if m["mu_exact"] else "bisection", key)
+        return Cell(f"[{num(lo, '.2g')}, {num(hi, '.2g')}]", "num", "unique and desired throughout", key)
+    if v is None:
+        return Cell("-", "", "", key)
     return Cell(num(v, fmt), "num", "", key, float(v))
 
 
@@ -779,10 +780,10 @@ def _sim_cell(p: ProblemReport, method: str, key: str) -> Cell:
 
 
 SUMMARY_COLUMNS = ["problem", "contacts", "desired modes", "|\u0394v_c|", "relative", "|\u0394v_c|",
-                   "motion off v_t"] + ["CF", "QP"] * 6
+                   "motion off v_t"] + ["CF", "QP"] + ["CF", "QP", "MM"] + ["CF", "QP"] * 5
 SUMMARY_GROUPS = [("", 3), ("QP vs closed form", 2), ("paper-literal vs corrected", 2), ("forward model", 2),
-                  ("min normal force", 2), ("\u03bc interval", 2), ("normal-angle tol. (rad)", 2),
-                  ("position tol.", 2), ("closed loop, final error", 2)]
+                  ("certified scale", 3), ("min normal force", 2), ("\u03bc interval", 2),
+                  ("normal-angle tol. (rad)", 2), ("position tol.", 2), ("closed loop, final error", 2)]
 
 
 def summary_table(report: Report) -> Table:
@@ -820,6 +821,8 @@ def summary_table(report: Report) -> Table:
         row = [name, Cell(", ".join(p.contact_types) or "none", "", "; ".join(p.contacts), "contacts"), modes,
                diff, Cell(pct(rq), "num", "", "dvc_rel", rq if not math.isnan(rq) else None), lit, dev,
                _forward_cell(p.closed_form, "forward_cf"), _forward_cell(p.qp, "forward_qp")]
+        row += [_margin_cell(c, "certified_scale", f"scale_{k}") for c, k in
+                ((p.closed_form, "cf"), (p.qp, "qp"), (p.max_margin, "mm"))]
         for name_, key in (("min_normal_force", "fn"), ("mu_interval", "mu"), ("normal_angle", "angle"),
                            ("position", "position")):
             row += [_margin_cell(p.closed_form, name_, f"{key}_cf"), _margin_cell(p.qp, name_, f"{key}_qp")]
@@ -970,11 +973,12 @@ def _forward_blocks(p: ProblemReport) -> list[Block]:
     return blocks
 
 
-MARGIN_ROWS = [("holds", "desired modes hold"), ("unique", "outcome unique"),
+MARGIN_ROWS = [("holds", "guaranteed (unique, desired modes)"), ("exists", "desired solution exists"),
+               ("unique", "outcome unique"), ("certified_scale", "certified scale of the uncertainty set"),
+               ("mu_interval", "\u03bc interval (guaranteed)"), ("normal_angle", "normal-angle tolerance (rad)"),
+               ("position", "position tolerance"), ("mu_interval_exists", "\u03bc interval (desired solution exists)"),
                ("min_normal_force", "min normal force"), ("sliding_speed_margin", "sliding-speed margin"),
-               ("stick_friction_margin", "stick friction reserve \u03bc\u03bb_n \u2212 |\u03bb_t|"),
-               ("mu_interval", "\u03bc interval"), ("normal_angle", "normal-angle tolerance (rad)"),
-               ("position", "position tolerance")]
+               ("stick_friction_margin", "stick friction reserve \u03bc\u03bb_n \u2212 |\u03bb_t|")]
 
 
 def _margin_value(c: CommandInfo, key: str) -> Cell:
@@ -987,19 +991,48 @@ def _margin_value(c: CommandInfo, key: str) -> Cell:
     v = m[key]
     if isinstance(v, bool):
         return Cell(_mark(v) + (" yes" if v else " no"), "ok" if v else "bad")
-    if key == "mu_interval":
-        return Cell(f"[{num(v[0], '.4g')}, {num(v[1], '.4g')}] ({'exact' if m['mu_exact'] else 'bisection'})",
-                    "num")
+    if key in ("mu_interval", "mu_interval_exists"):
+        return Cell(f"[{num(v[0], '.4g')}, {num(v[1], '.4g')}]", "num")
+    if v is None:
+        return Cell("-")
     return Cell(num(v, ".4g"), "num", "", key, float(v))
 
 
 def _margins_blocks(p: ProblemReport) -> list[Block]:
-    rows = [[Cell(label)] + [_margin_value(c, key) for c in (p.closed_form, p.qp)] for key, label in MARGIN_ROWS]
-    return [Heading(3, "Margins", f"{p.slug}-margins"),
-            Table(["margin", "closed form", "QP"], rows, cls="cmp"),
-            Para("Margins of each command against the desired modes at the start: tolerated error on every "
-                 "contact normal and contact position (independently, \u00b1), and the friction coefficients "
-                 "(all contacts together) for which the modes hold.", "note")]
+    cmds = (p.closed_form, p.qp, p.max_margin)
+    rows = [[Cell(label)] + [_margin_value(c, key) for c in cmds] for key, label in MARGIN_ROWS]
+    cs = next((c.margins["certified_set"] for c in cmds if c.margins), None)
+    which = ""
+    if cs is not None:
+        which = (" The certified scale is of " + ("the default set" if cs["default"] else "the problem's [uncertainty]")
+                 + f" (\u03bc {cs['mu']}, normal angle \u00b1{num(cs['normal_angle'], 'g')} rad, position "
+                 f"\u00b1{num(cs['position'], 'g')}): the largest s such that every plant in s times it has a unique "
+                 "outcome in the desired modes.")
+    blocks: list[Block] = [
+        Heading(3, "Margins", f"{p.slug}-margins"),
+        Table(["margin", "closed form", "QP", "max-margin"], rows, cls="cmp"),
+        Para("Every margin is a guarantee: inside it the forward model's outcome is unique and in the desired "
+             "modes (the tolerated error on every contact normal and contact position, independently, \u00b1, "
+             "and the friction coefficients, all contacts together)." + which, "note")]
+    tr = _trade(p)
+    if tr:
+        blocks.append(Para(tr, "note"))
+    if p.max_margin.ok and p.max_margin.details.get("why"):
+        blocks.append(Para(f"max-margin: {p.max_margin.details['why']}", "note"))
+    return blocks
+
+
+def _trade(p: ProblemReport) -> str:
+    """A sentence when the tracking QP certifies less of the uncertainty set than the max-margin command."""
+    q, mm = p.qp, p.max_margin
+    if not (q.ok and mm.ok and q.margins and mm.margins):
+        return ""
+    sq, sm = q.margins["certified_scale"] or 0.0, mm.margins["certified_scale"] or 0.0
+    if sm <= sq * (1 + 1e-3) + 1e-12:
+        return ""
+    return (f"The tracking QP trades margin for tracking: it certifies {num(sq, '.3g')} of the uncertainty set, "
+            f"the max-margin command {num(sm, '.3g')}, within the same push budget, by moving "
+            f"{num(mm.deviation, '.3g')} off the desired motion v_t (the QP: {num(q.deviation, '.3g')}).")
 
 
 def _sim_blocks(p: ProblemReport) -> list[Block]:
@@ -1091,6 +1124,9 @@ def observations(report: Report) -> list[str]:
         why = p.why_different()
         out.append(f"{p.name}: QP and closed form differ by {pct(p.qp_difference()[1])}: "
                    + ("; ".join(why) if why else "no known reason (unexpected)"))
+    for p in report.problems:
+        if not p.failed and _trade(p):
+            out.append(f"{p.name}: {_trade(p)}")
     lost = [p.name for p in report.problems if not p.failed and p.literal.ok and p.literal.solutions
             and not p.literal.desired_ok]
     if lost:
@@ -1118,8 +1154,10 @@ def document(report: Report) -> list[Block]:
              "Determining compliant motions for planar assembly tasks in the presence of friction.", "lead"),
         Heading(2, "Summary", "summary"),
         summary_table(report),
-        Para("CF: closed form; |\u0394v_c| in length/s. Forward model: status of the predicted outcome at the "
-             "start, \u2713 when it is in the desired modes. Margins are those of the desired modes. Closed "
+        Para("CF: closed form; MM: the max-margin command; |\u0394v_c| in length/s. Forward model: status of the "
+             "predicted outcome at the start, \u2713 only when it is unique and in the desired modes (a guarantee). "
+             "Margins are guarantees for the desired modes; the certified scale is the largest multiple of the "
+             "uncertainty set (the default set without [uncertainty]) over which the outcome stays guaranteed. Closed "
              "loop: \u2713 when the goal is reached, and the final distance |p \u2212 p2| in (x, y, q). "
              f"Friction intervals are searched up to \u03bc = {MU_MAX:g}.", "note"),
     ]

@@ -71,40 +71,95 @@ def _num(x: Any) -> str:
     return str(x)
 
 
-def command_text(problem: Problem, cmd: Any, m: Any) -> str:
-    """A command, its forward prediction and margins, for the terminal."""
+def guarantee_line(a: Any) -> str:
+    """One line saying whether the command's outcome is guaranteed (what exit status 0 means) and why not."""
+    cmd = a.command
+    if cmd is None:
+        return f"  no command: {a.error}"
+    pred = cmd.predicted
+    if a.guaranteed:
+        return "  GUARANTEED: the predicted outcome is unique and in the desired modes"
+    if pred is None:
+        return "  NOT GUARANTEED: the outcome was not predicted"
+    if pred.status == "none":
+        return "  NOT GUARANTEED: the forward model has no solution for this command"
+    if pred.status == "ambiguous":
+        others = "; ".join(", ".join(s.modes) for s in pred.solutions)
+        return f"  NOT GUARANTEED: the outcome is ambiguous ({len(pred.solutions)} solutions: {others})"
+    return f"  NOT GUARANTEED: the unique outcome is in other modes ({', '.join(pred.solutions[0].modes)})"
+
+
+def _margin_lines(d: dict[str, Any]) -> list[str]:
+    cs = d.get("certified_set") or {}
+    which = "default set" if cs.get("default") else "the problem's [uncertainty]"
+    out = [f"  margins (guaranteed: unique and desired throughout): mu in {_num(d.get('mu_interval'))}, "
+           f"normal angle +-{_num(d.get('normal_angle'))} rad, position +-{_num(d.get('position'))}",
+           f"  certified scale {_num(d.get('certified_scale'))} of {which} (mu {_num(cs.get('mu'))}, normal angle "
+           f"+-{_num(cs.get('normal_angle'))} rad, position +-{_num(cs.get('position'))})",
+           f"  the desired solution exists for mu in {_num(d.get('mu_interval_exists'))}; min normal force "
+           f"{_num(d.get('min_normal_force'))}, sliding-speed margin {_num(d.get('sliding_speed_margin'))}, "
+           f"stick-friction margin {_num(d.get('stick_friction_margin'))}"]
+    lim = d.get("limiting")
+    if lim and d.get("holds"):
+        out.append(f"  limited by: mu {_num(lim['mu'])}, normal angles {_num(lim['normal_angle'])}, positions "
+                   f"{_num(lim['position'])} -> {lim['outcome']} {lim['modes']}")
+    return out
+
+
+def command_text(problem: Problem, a: Any) -> str:
+    """An assessed command (:class:`synth.assessment.Assessment`): the command, its forward prediction, whether
+    it is guaranteed, and its margins, for the terminal."""
+    cmd = a.command
     lines = [f"{problem.path}: {cmd.method}"]
     lines.append(f"  v_c = {_fmt(cmd.v_c)}   v_t = {_fmt(cmd.v_t)}   v_f = {_fmt(cmd.v_f)}")
     lines.append(f"  desired modes: {', '.join(cmd.desired_modes)}")
+    if cmd.details.get("tie"):
+        lines.append(f"  tie: contact(s) {cmd.details['ties']} are to stick (v_t is a pure rotation about the contact "
+                     "point, v_t . t_p = 0): the closed form takes Prop. 6's 'otherwise' edge, e_plus")
     if cmd.solver is not None:
         s = cmd.solver
         lines.append(f"  solver {s.name}: {s.status}, residuals {s.primal_residual:.2g}/{s.dual_residual:.2g}, "
                      f"{1e6 * s.solve_time:.0f} us")
+    if "certified_scale" in cmd.details and cmd.method == "max-margin":
+        lines.append(f"  max-margin: best of {cmd.details['candidates']} candidates: {cmd.details['candidate']}")
+        if "why" in cmd.details:
+            lines.append(f"  {cmd.details['why']}")
     if cmd.predicted is not None:
         lines.append(f"  forward model: {cmd.predicted.status}")
         for sol in cmd.predicted.solutions:
             lines.append(f"    v_o = {_fmt(sol.v_o)} modes {', '.join(sol.modes)} lam_n {_fmt(sol.lam_n)}")
-    d = m.to_dict()
-    lines.append("  margins: " + ", ".join(f"{k} {_num(v)}" for k, v in d.items() if k != "modes"))
+    lines.append(guarantee_line(a))
+    if a.margins is not None:
+        lines += _margin_lines(a.margins.to_dict())
+    elif a.margins_error is not None:
+        lines.append(f"  margins: error: {a.margins_error}")
     return "\n".join(lines)
 
 
+MARGIN_KEYS = ["holds", "unique", "exists", "certified_scale", "mu_interval", "normal_angle", "position",
+               "mu_interval_exists", "min_normal_force", "sliding_speed_margin", "stick_friction_margin"]
+
+
 def margins_table(problem: Problem, out: dict[str, Any]) -> str:
-    """Closed form and QP margins side by side."""
-    keys = ["holds", "unique", "min_normal_force", "sliding_speed_margin", "stick_friction_margin", "mu_interval",
-            "normal_angle", "position"]
-    lines = [f"{problem.path}", f"  {'':24s}{'closed-form':>30s}{'qp':>30s}"]
-    cols = []
-    for name in ("closed-form", "qp"):
-        d = out[name]
-        cols.append(d.get("margins", {}) if "error" not in d else {k: "error" for k in keys})
-    lines.append(f"  {'v_c':24s}" + "".join(f"{_fmt(out[n]['v_c']) if 'v_c' in out[n] else 'error':>30s}"
-                                          for n in ("closed-form", "qp")))
-    for k in keys:
-        lines.append(f"  {k:24s}" + "".join(f"{_num(c.get(k)):>30s}" for c in cols))
-    for name in ("closed-form", "qp"):
-        if "error" in out[name]:
-            lines.append(f"  {name}: {out[name]['error']}")
+    """The methods' margins side by side (``out``: method -> :meth:`Assessment.to_dict`)."""
+    names = list(out)
+    w = 30
+    lines = [f"{problem.path}", f"  {'':24s}" + "".join(f"{n:>{w}s}" for n in names)]
+    cols = [out[n].get("margins") or {} for n in names]
+    lines.append(f"  {'v_c':24s}" + "".join(f"{_fmt(out[n]['v_c']) if 'v_c' in out[n] else 'error':>{w}s}"
+                                          for n in names))
+    for k in MARGIN_KEYS:
+        lines.append(f"  {k:24s}" + "".join(f"{_num(c.get(k)) if c else 'error':>{w}s}" for c in cols))
+    cs = next((c.get("certified_set") for c in cols if c), None)
+    if cs:
+        which = "the default set" if cs.get("default") else "the problem's [uncertainty]"
+        lines.append(f"  certified scale is of {which}: mu {_num(cs.get('mu'))}, normal angle "
+                     f"+-{_num(cs.get('normal_angle'))} rad, position +-{_num(cs.get('position'))}")
+    lines.append("  holds: the predicted outcome is unique and in the desired modes; every margin keeps it so "
+                 "throughout (docs/margins.md)")
+    for n in names:
+        if "error" in out[n]:
+            lines.append(f"  {n}: {out[n]['error']}")
     return "\n".join(lines)
 
 

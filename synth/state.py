@@ -43,6 +43,13 @@ class ContactState:
         out.__dict__["W"] = W
         return out
 
+    def with_damping_scaled(self, factor: float) -> ContactState:
+        """The same contacts with ``B`` scaled by ``factor`` (``B^-1`` by ``1 / factor``): the state in
+        units where the damping is of order one (the QP is posed there, :mod:`synth.synthesis`)."""
+        out = ContactState(self.contacts, self.damping * factor, self.pose, self.rho)
+        out.__dict__["W"] = self.W / factor
+        return out
+
     @cached_property
     def W(self) -> Array:
         """``B^-1``, shape ``(3, 3)`` (computed once per state)."""

@@ -19,16 +19,27 @@ from numpy.typing import NDArray
 
 from . import vec3
 from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
-from .errors import IllPosedError, InfeasibleError, SolverError
+from .errors import IllPosedError, InfeasibleError, InputError, SolverError
 from .forward import predict as _forward_predict
 from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import CommandQP, build_command_qp, check_presses, force_columns, force_targets, reaction_columns
+from .qp import (
+    CommandQP,
+    build_command_qp,
+    check_pair_presses,
+    check_presses,
+    force_columns,
+    force_targets,
+    reaction_columns,
+)
 from .qp_nominal import build_nominal_qp_t, nominal_parts
 from .qp_solve import solve_daqp, solve_qp
 from .scenarios import Scenario, perturb_state, vertex_scenarios
 from .state import ContactState, contact_state
 
 Array = NDArray[np.float64]
+
+#: The objectives of :func:`synthesize`.
+OBJECTIVES = ("tracking", "max-margin")
 
 
 def _fibonacci_sphere(n: int) -> Array:
@@ -144,6 +155,27 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
     return v_tt, desired_modes(state.contacts, v_tt)
 
 
+def check_well_posed(state: ContactState, modes: tuple[str, ...]) -> None:
+    """Raise IllPosedError when no command can give the desired sliding modes a unique outcome: one sliding
+    contact not pressed by its own reaction (:func:`synth.qp.check_presses`), or two sliding contacts that
+    can never be pressed together (:func:`synth.qp.check_pair_presses`)."""
+    W = state.W
+    slides = [k for k, m in enumerate(modes) if SLIDING_SENSE[m] != 0]
+    ds: list[vec3.Vec3] = []
+    Wds: list[vec3.Vec3] = []
+    for k in slides:
+        g = state.contacts[k].scalars
+        d = vec3.axpy(-SLIDING_SENSE[modes[k]] * g.mu, g.v_f, g.n_prime)
+        ds.append(d)
+        w0, w1, w2 = (float(x) for x in W @ d)
+        Wds.append((w0, w1, w2))
+    if len(modes) == 1 and slides:
+        npr = state.contacts[0].scalars.n_prime
+        check_presses(0, modes[0], vec3.dot(npr, Wds[0]), vec3.norm(npr) * vec3.norm(Wds[0]))
+    elif len(modes) == 2 and len(slides) == 2:
+        check_pair_presses(state.contacts, ds, Wds)
+
+
 def _without_prediction(cmd: Command) -> Command:
     return Command(cmd.method, cmd.v_c, cmd.v_t, cmd.v_f, cmd.desired_modes, None, cmd.solver, cmd.details)
 
@@ -152,35 +184,74 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
                      force_weight: float, tol: float, solver: str | None, predict: bool) -> Command:
     """The plain single-scenario QP command (the control-rate path): one build, one solve, one KKT check.
 
-    With daqp (the default) the QP goes from :func:`synth.qp_nominal.nominal_parts` straight to the solver;
-    other backends get the same QP as a :class:`CommandQP` through :func:`solve_qp`.
+    The QP is posed in normalized units (:func:`_units`: velocities by ``max(speed, push)``, forces by
+    ``max(diag B) max(speed, push)``), so that its conditioning and its KKT check do not depend on the
+    scale of ``B`` or of the lengths. With daqp (the default) it goes from
+    :func:`synth.qp_nominal.nominal_parts` straight to the solver; other backends get the same QP as a
+    :class:`CommandQP` through :func:`solve_qp`.
     """
     v_tt, modes = _desired(state, p2, speed, tol)
     K = len(modes)
+    b, v = _units(state, speed, push)
+    iv = 1.0 / v
+    vtn = (v_tt[0] * iv, v_tt[1] * iv, v_tt[2] * iv)
+    Wn = tuple((r[0] * b, r[1] * b, r[2] * b) for r in state.W_rows)  # B^-1 in normalized units
     if solver is None or solver == "daqp":
-        pa = nominal_parts(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
+        pa = nominal_parts(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
+                           W_rows=Wn)  # type: ignore[arg-type]
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
         _, xl, info = solve_daqp(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
-        qp = build_nominal_qp_t(state, modes, v_tt, push=push, force_weight=force_weight, beta=beta)
+        qp = build_nominal_qp_t(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
+                                W_rows=Wn)  # type: ignore[arg-type]
         x, info = solve_qp(qp, solver)
         xl = None if x is None else x.tolist()
         targets = qp.targets.tolist()
         WG = [tuple(-qp.command_map[:, j]) for j in range(3, qp.n)]  # type: ignore[index]
     if xl is None:
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
-    # v_c = v_o - sum_j (B^-1 G)_j lam_j
+    # v_c = v_o - sum_j (B^-1 G)_j lam_j, in normalized units, then back
     v0, v1, v2 = xl[0], xl[1], xl[2]
     for w, lj in zip(WG, xl[3:], strict=True):
         v0 -= w[0] * lj
         v1 -= w[1] * lj
         v2 -= w[2] * lj
+    v0, v1, v2 = v0 * v, v1 * v, v2 * v
     vecs = np.array(((v0, v1, v2), v_tt, (v0 - v_tt[0], v1 - v_tt[1], v2 - v_tt[2])))
     v_c = vecs[0]
-    details: dict[str, Any] = {"scenarios": 1, "targets": targets, "f_min": [0.0] * K, "s_min": [0.0] * K,
-                               "robust": False, "normal_force_margin": None, "lam": [xl[3:]]}
+    f = b * v
+    details: dict[str, Any] = {"scenarios": 1, "targets": [t * f for t in targets], "f_min": [0.0] * K,
+                               "s_min": [0.0] * K, "robust": False, "normal_force_margin": None,
+                               "lam": [[x * f for x in xl[3:]]]}
     predicted = _forward_predict(state, v_c) if predict else None
     return Command("qp", v_c, vecs[1], vecs[2], modes, predicted, info, details)
+
+
+def _units(state: ContactState, speed: float, push: float) -> tuple[float, float]:
+    """The QP's units: damping ``b = max(diag B)`` and velocity ``v = max(speed, push)``; forces are in
+    units of ``b v``. In them every QP synth poses has entries of order one whatever the scale of ``B``
+    and of the lengths (geometry enters only through the dimensionless ``n'`` and ``v_f``)."""
+    B = state.damping
+    return max(float(B[0, 0]), float(B[1, 1]), float(B[2, 2])), max(speed, push)
+
+
+def _rescaled(cmd: Command, state: ContactState, v: float, b: float, predict: bool) -> Command:
+    """A command computed in normalized units (:func:`_units`) in the problem's units, with its forward
+    prediction at ``state`` (the problem's units) when ``predict``."""
+    f = b * v
+    d = dict(cmd.details)
+    for key in ("targets", "f_min"):
+        if key in d:
+            d[key] = [x * f for x in d[key]]
+    if "s_min" in d:
+        d["s_min"] = [x * v for x in d["s_min"]]
+    if "lam" in d:
+        d["lam"] = [[x * f for x in row] for row in d["lam"]]
+    if d.get("normal_force_margin") is not None:
+        d["normal_force_margin"] = d["normal_force_margin"] * f
+    v_c = cmd.v_c * v
+    return Command(cmd.method, v_c, cmd.v_t * v, cmd.v_f * v, cmd.desired_modes,
+                   _forward_predict(state, v_c) if predict else None, cmd.solver, d)
 
 
 def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
@@ -188,12 +259,7 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
            tol: float) -> _Setup:
     K = len(state.contacts)
     v_tt, modes = _desired(state, p2, speed, tol)
-    W = state.W
-    for k, (geo, m) in enumerate(zip(state.contacts, modes, strict=True)):
-        sig = SLIDING_SENSE[m]
-        if sig != 0:
-            g = geo.scalars
-            check_presses(k, m, vec3.dot(g.n_prime, tuple(W @ vec3.axpy(-sig * g.mu, g.v_f, g.n_prime))))
+    check_well_posed(state, modes)
     v_t = np.array(v_tt)
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
     targets = force_targets(state, modes, push, bet)
@@ -268,22 +334,46 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
     nominal = uncertainty is None or len(vertex_scenarios(uncertainty, K)) == 1
     if nominal and not maximize_margin and (K == 1 or maximize_margin is False):  # the control-rate case
         return _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, predict)
+    # every other QP is posed in normalized units (see _units), then brought back
+    b, v = _units(state, speed, push)
+    try:
+        cmd = _synthesize_normalized(state.with_damping_scaled(1.0 / b), p2, speed=speed / v, push=push / v,
+                                     beta=beta, uncertainty=uncertainty, solver=solver,
+                                     maximize_margin=maximize_margin, force_weight=force_weight,
+                                     force_margin=force_margin, slide_margin=slide_margin, tol=tol,
+                                     require_unique=require_unique, check_outcome=predict)
+    except InfeasibleError as exc:
+        if exc.command is not None:
+            exc.command = _rescaled(exc.command, state, v, b, predict)
+        raise
+    return _rescaled(cmd, state, v, b, predict)
+
+
+def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push: float, beta: tuple[float, ...],
+                           uncertainty: Uncertainty | None, solver: str | None, maximize_margin: bool | None,
+                           force_weight: float, force_margin: float, slide_margin: float, tol: float,
+                           require_unique: bool, check_outcome: bool = True) -> Command:
+    """:func:`synthesize_from_state` in normalized units (``max(diag B) = 1``, ``max(speed, push) = 1``), without
+    the command's prediction (the caller makes it in the problem's units). ``check_outcome``: check the
+    outcome at every scenario with the forward model where the method can use it (margin maximization)."""
+    K = len(state.contacts)
+    nominal = uncertainty is None or len(vertex_scenarios(uncertainty, K)) == 1
     if maximize_margin is None and (K != 2 or not nominal):
         maximize_margin = False  # the plain QP (robust two-contact problems maximize the margin anyway)
     if maximize_margin is None:
         # two nominal contacts: the plain QP, kept unless its forward outcome is ambiguous (it could also jam)
         cmd = _nominal_command(state, p2, speed, push, beta, force_weight, tol, solver, True)
         if cmd.predicted is None or cmd.predicted.status != "ambiguous":
-            return cmd if predict else _without_prediction(cmd)
+            return _without_prediction(cmd)
         # two contacts whose nominal command can also jam: look for one with a unique outcome
         try:
-            better = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
-                                           solver=solver, maximize_margin=True, force_weight=force_weight,
-                                           force_margin=force_margin, slide_margin=slide_margin, tol=tol,
-                                           predict=predict, require_unique=True)
+            better = _synthesize_normalized(state, p2, speed=speed, push=push, beta=beta, uncertainty=uncertainty,
+                                            solver=solver, maximize_margin=True, force_weight=force_weight,
+                                            force_margin=force_margin, slide_margin=slide_margin, tol=tol,
+                                            require_unique=True)
         except InfeasibleError as exc:
             cmd.details["ambiguous"] = str(exc)
-            return cmd if predict else _without_prediction(cmd)
+            return _without_prediction(cmd)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
     robust = not nominal
@@ -297,7 +387,7 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
         Gnom, _ = reaction_columns(su.states[0], su.modes)
         W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
         extra_G, extra_h = _push_budget(W, Gnom, push)
-    check = use_margin and (predict or require_unique)
+    check = use_margin and (check_outcome or require_unique)
     bad: list[tuple[Scenario, list[list[str]]]] = []
     x: Array | None = None
     why = ""
@@ -349,8 +439,7 @@ def synthesize_from_state(state: ContactState, p2: Array, *, speed: float, push:
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
     v_c = x[:3]
     details["lam"] = [[float(x[c.index]) for c in su.qp.columns if c.s == s] for s in range(len(su.states))]
-    predicted = _forward_predict(state, v_c) if predict else None
-    cmd = Command("qp", v_c, su.v_t, v_c - su.v_t, su.modes, predicted, info, details)
+    cmd = Command("qp", v_c, su.v_t, v_c - su.v_t, su.modes, None, info, details)
     if check:
         details["ambiguous_scenarios"] = len(bad)
         if bad and require_unique:
@@ -367,7 +456,7 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
                maximize_margin: bool | None = None,
                pose: Pose | None = None, contacts: tuple[ContactSpec, ...] | None = None, force_weight: float = 0.1,
                force_margin: float = 0.2, slide_margin: float = 0.2, predict: bool = True,
-               require_unique: bool = True) -> Command:
+               require_unique: bool = True, objective: str = "tracking") -> Command:
     """The QP command for ``problem`` at ``pose`` (default: the start).
 
     Parameters
@@ -397,21 +486,35 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
         Contacts to maintain (default: the problem's).
     predict : bool
         Attach the forward-model outcome.
+    objective : {"tracking", "max-margin"}
+        ``"tracking"`` (default): the QP above, which follows the desired motion and meets its margins.
+        ``"max-margin"``: the command with the largest certified uncertainty scale within the push budget
+        (:func:`synth.max_margin.max_margin_command`; slower: seconds), over ``[uncertainty]`` or the
+        default set.
 
     Returns
     -------
     Command
-        ``method == "qp"``, with the solver's status and residuals and the forward prediction.
+        ``method == "qp"`` (``"max-margin"`` for that objective), with the solver's status and residuals
+        and the forward prediction.
 
     Raises
     ------
     IllPosedError, InfeasibleError, SolverError
     """
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     state = contact_state(problem, pose, contacts)
     if not 1 <= len(state.contacts) <= 2:
         raise IllPosedError(f"{problem.path}: the synthesizer needs one or two contacts, this situation has "
                             f"{len(state.contacts)}")
     c = problem.command
+    if objective == "max-margin":
+        from .max_margin import max_margin_command
+
+        return max_margin_command(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
+                                  uncertainty=None if nominal else problem.uncertainty, size=problem.size,
+                                  solver=solver, tol=problem.tol, predict_outcome=predict)
     return synthesize_from_state(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
                                  uncertainty=None if nominal else problem.uncertainty, solver=solver,
                                  maximize_margin=maximize_margin, force_weight=force_weight,

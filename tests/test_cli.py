@@ -60,10 +60,15 @@ def test_command_nominal_and_solver_flags():
 
 
 def test_margins_side_by_side():
-    """`synth margins --json` compares the closed-form and QP commands."""
+    """`synth margins --json` compares the closed-form, tracking-QP and max-margin commands, each with the
+    guaranteed margins and the certified scale."""
     d = json.loads(run("margins", CHAMFER, "--json").stdout)
-    assert set(d) == {"closed-form", "qp"}
+    assert set(d) == {"closed-form", "qp", "max-margin"}
     assert d["qp"]["margins"]["holds"] is True
+    for name in d:
+        m = d[name]["margins"]
+        assert {"mu_interval", "normal_angle", "position", "certified_scale", "mu_interval_exists"} <= set(m)
+    assert d["max-margin"]["margins"]["certified_scale"] >= d["closed-form"]["margins"]["certified_scale"]
     text = run("margins", CHAMFER).stdout
     assert "closed-form" in text and "mu_interval" in text
 
@@ -85,3 +90,39 @@ def test_missing_file_is_reported_without_traceback():
     """A missing problem file exits non-zero with 'file not found'."""
     p = run("command", "nope.toml", ok=False)
     assert p.returncode != 0 and "file not found" in p.stderr
+
+
+WEDGE = str(ROOT / "problems" / "peg-in-hole-wedging-mu1.toml")
+
+
+def test_exit_status_says_whether_the_outcome_is_guaranteed():
+    """Exit 0 only when the predicted outcome is unique and in the desired modes; 3 when a command was computed
+    but its outcome is not guaranteed (issue 10, finding 5: `synth command` used to exit 0 with unique: false)."""
+    amb = run("command", WEDGE, "--method", "closed-form", "--json", ok=False)
+    d = json.loads(amb.stdout)
+    assert amb.returncode == 3 and d["predicted"]["status"] == "ambiguous" and d["guaranteed"] is False
+    assert "NOT GUARANTEED" in run("command", WEDGE, "--method", "closed-form", ok=False).stdout
+    good = run("command", WEDGE, "--json")
+    assert json.loads(good.stdout)["guaranteed"] is True and json.loads(good.stdout)["predicted"]["status"] == "unique"
+    assert run("margins", WEDGE, ok=False).returncode == 3  # the closed form is not guaranteed there
+    assert run("margins", BOX).returncode == 0
+    # predict: 0 for a unique outcome, 3 otherwise (pulling straight up separates, uniquely)
+    assert run("predict", BOX, "--velocity=0,1,0").returncode == 0
+    wedge_cf = json.loads(amb.stdout)["v_c"]
+    p = run("predict", WEDGE, "--velocity=" + ",".join(repr(x) for x in wedge_cf), ok=False)
+    assert p.returncode == 3 and "ambiguous" in p.stdout
+    assert run("command", WEDGE, "--method", "nonsense", ok=False).returncode == 2
+
+
+def test_help_documents_the_exit_statuses():
+    """`synth --help` lists what each exit status means."""
+    out = run("--help").stdout
+    for code in ("0", "1", "2", "3"):
+        assert f"\n  {code}  " in out
+
+
+def test_command_json_carries_the_margins_object_of_synth_margins():
+    """`synth command --json` has the same margins object (same keys, same values) as `synth margins --json`."""
+    c = json.loads(run("command", CHAMFER, "--json").stdout)
+    m = json.loads(run("margins", CHAMFER, "--json").stdout)["qp"]
+    assert c["margins"] == m["margins"] and c["v_c"] == m["v_c"]

@@ -39,42 +39,51 @@ def _with_mu(state, mu):
     return replace(state, contacts=tuple(replace(g, mu=mu) for g in state.contacts))
 
 
+def _guaranteed(state, v_c, modes):
+    pred = predict(state, v_c)
+    return pred.status == "unique" and tuple(pred.solutions[0].modes) == tuple(modes)
+
+
 def test_mu_interval_matches_brute_force_one_contact():
-    """The exact friction interval of one sliding contact agrees with a 4001-point scan of the forward model."""
+    """The exact friction intervals of one sliding contact (where the desired solution exists, and where it is
+    the unique outcome) agree with a 4001-point scan of the forward model."""
     pr = _corner()
     cmd = closed_form_command(pr)
     st = contact_state(pr)
     m = margins(pr, cmd.v_c)
-    assert m.holds and m.mu_exact
+    assert m.holds and m.methods["mu_interval"].startswith("exact")
     grid = np.linspace(0, 2.0, 4001)
-    ok = np.array([_holds(_with_mu(st, mu), cmd.v_c, cmd.desired_modes) for mu in grid])
-    good = grid[ok]
     step = grid[1] - grid[0]
-    assert abs(good.min() - m.mu_interval[0]) <= step + 1e-12
-    if m.mu_interval[1] < 2.0:
-        assert abs(good.max() - m.mu_interval[1]) <= step + 1e-12
-    assert m.mu_interval[0] <= pr.mu <= m.mu_interval[1]
+    for pred, iv in ((_holds, m.mu_interval_exists), (_guaranteed, m.mu_interval)):
+        ok = np.array([pred(_with_mu(st, mu), cmd.v_c, cmd.desired_modes) for mu in grid])
+        good = grid[ok]
+        assert abs(good.min() - iv[0]) <= step + 1e-12
+        if iv[1] < 2.0:
+            assert abs(good.max() - iv[1]) <= step + 1e-12
+        assert iv[0] <= pr.mu <= iv[1]
 
 
-def test_mu_interval_bisection_matches_scan_two_contacts():
-    """The bisected friction interval of a two-contact command agrees with a scan of the forward model."""
+def test_mu_interval_matches_scan_two_contacts():
+    """The friction intervals of a two-contact command (exact, from the breakpoints of the mode conditions)
+    agree with a scan of the forward model."""
     pr = load_problem(ROOT / "problems" / "box-on-table.toml")
     pr = replace(pr, command=replace(pr.command, speed=0.2, push=1.0))
     cmd = closed_form_command(pr)
     st = contact_state(pr)
     m = margins_from_state(st, cmd.v_c, cmd.desired_modes)
-    assert not m.mu_exact
+    assert m.methods["mu_interval"].startswith("exact")
     grid = np.linspace(0, 2.0, 801)
-    ok = np.array([_holds(_with_mu(st, mu), cmd.v_c, cmd.desired_modes) for mu in grid])
-    good = grid[ok]
     step = grid[1] - grid[0]
-    assert abs(good.min() - m.mu_interval[0]) <= step
-    assert abs(good.max() - min(m.mu_interval[1], 2.0)) <= step
+    for pred, iv in ((_holds, m.mu_interval_exists), (_guaranteed, m.mu_interval)):
+        ok = np.array([pred(_with_mu(st, mu), cmd.v_c, cmd.desired_modes) for mu in grid])
+        good = grid[ok]
+        assert abs(good.min() - iv[0]) <= step
+        assert abs(good.max() - min(iv[1], 2.0)) <= step
 
 
 @pytest.mark.parametrize("which", ["normal_angle", "position"])
 def test_one_contact_perturbation_margins_match_brute_force(which):
-    """Largest tolerated normal-angle and position errors agree with a dense scan of the perturbation."""
+    """Largest normal-angle and position errors with a guaranteed outcome agree with a dense scan."""
     pr = _corner()
     cmd = closed_form_command(pr)
     st = contact_state(pr)
@@ -84,7 +93,7 @@ def test_one_contact_perturbation_margins_match_brute_force(which):
 
     def ok(x):
         sc = Scenario(None, (x,), (0.0,)) if which == "normal_angle" else Scenario(None, (0.0,), (x,))
-        return _holds(perturb_state(st, sc), cmd.v_c, cmd.desired_modes)
+        return _guaranteed(perturb_state(st, sc), cmd.v_c, cmd.desired_modes)
 
     bad = [abs(x) for x in grid if not ok(x)]
     brute = min(bad) if bad else lim
@@ -101,7 +110,7 @@ def test_two_contact_angle_margin_matches_grid():
     m = margins_from_state(st, cmd.v_c, cmd.desired_modes)
     g = np.linspace(-0.6, 0.6, 121)
     bad = [max(abs(a), abs(b)) for a in g for b in g
-           if not _holds(perturb_state(st, Scenario(None, (a, b), (0.0, 0.0))), cmd.v_c, cmd.desired_modes)]
+           if not _guaranteed(perturb_state(st, Scenario(None, (a, b), (0.0, 0.0))), cmd.v_c, cmd.desired_modes)]
     brute = min(bad) if bad else 0.6
     assert abs(m.normal_angle - brute) <= (g[1] - g[0]) + 1e-9, (m.normal_angle, brute)
 
@@ -135,3 +144,36 @@ def test_robust_qp_margins_cover_its_uncertainty_set():
     assert qp.mu_interval[0] <= 0.2 and qp.mu_interval[1] >= 0.6
     assert qp.normal_angle >= 0.02 and qp.position >= 0.005
     assert cf.mu_interval[1] < 0.6
+
+
+def test_interval_around_returns_the_holding_ends_of_known_intervals():
+    """On predicates with a known answer the interval is exact: closed ends are kept, open ends are approached
+    from the holding side, and a one-point hole stops the interval."""
+    from synth.robustness import interval_around
+
+    closed = interval_around(lambda x: 0.3 <= x <= 1.7, 1.0, 0.0, 10.0, [0.3, 1.7])
+    assert closed == (0.3, 1.7)
+    lo, hi = interval_around(lambda x: 0.3 < x < 1.7, 1.0, 0.0, 10.0, [0.3, 1.7])
+    assert 0.3 < lo <= 0.3 + 1e-11 and 1.7 - 1e-11 <= hi < 1.7
+    hole = interval_around(lambda x: x != 2.5, 1.0, 0.0, 10.0, [2.5])
+    assert hole[0] == 0.0 and 2.5 - 1e-11 <= hole[1] < 2.5
+    assert interval_around(lambda x: x > 5, 1.0, 0.0, 10.0, [5.0]) is None
+    assert interval_around(lambda x: True, 1.0, 0.0, 10.0, []) == (0.0, 10.0)
+
+
+def test_box_radius_of_known_regions():
+    """The box radius is the largest box inside the region: a box region gives its half-width, a disk of radius
+    R gives R / sqrt(2) (the box's corners touch the disk), within the bisection tolerance, never above."""
+    from synth.robustness import box_radius
+
+    r = box_radius(lambda x: float(np.max(np.abs(x))) < 0.37, 2, 1.0, 1e-9)
+    assert 0.37 - 1e-8 <= r < 0.37
+    r = box_radius(lambda x: float(np.linalg.norm(x)) < 0.5, 2, 1.0, 1e-9)
+    assert r < 0.5 / math.sqrt(2) and r == pytest.approx(0.5 / math.sqrt(2), abs=1e-8)
+    r = box_radius(lambda x: abs(float(x[0])) < 0.2, 1, 1.0, 1e-9)
+    assert 0.2 - 1e-8 <= r < 0.2
+    assert box_radius(lambda x: True, 2, 0.8, 1e-9) == 0.8
+    # a failing patch off every ray (3-per-dimension grid: the axes and the diagonals) is still found by the
+    # final grid check (sampled: a patch smaller than the check grid's spacing could be missed, docs/margins.md)
+    r = box_radius(lambda x: not (0.25 < x[0] < 0.45 and 0.05 < x[1] < 0.15), 2, 1.0, 1e-9, grid=3)
+    assert r < 0.45
