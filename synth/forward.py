@@ -34,10 +34,11 @@ matrix product and vectorized sign checks. Singular systems are handled exactly:
 
 * *forces statically indeterminate* (``v_o`` unique, e.g. two sticking contacts): the velocity
   is checked, and the set of contact forces compatible with Coulomb's law at that velocity is
-  computed (an interval, or a small LP with HiGHS); a representative and the force ranges are
-  returned and the solution is marked ``indeterminate``;
+  computed (an interval, or a small polytope ranged exactly by vertex enumeration,
+  :mod:`synth.polytope`); a representative and the force ranges are returned and the solution
+  is marked ``indeterminate``;
 * *velocity not unique* (e.g. ``n'^T B^-1 e = 0`` for a sliding contact): the solution family is
-  an LP polytope; its velocity and force ranges are returned (``v_o_range``).
+  a polytope; its velocity and force ranges are returned (``v_o_range``).
 
 Solutions are then grouped by velocity (a solution on the boundary between modes is found by
 several assignments; it is reported once), and every contact's label is derived from the values:
@@ -59,7 +60,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError, SolverError
+from .errors import InputError
+from .polytope import polyhedron_ranges
 from .state import ContactState
 
 Array = NDArray[np.float64]
@@ -280,8 +282,14 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
     -------
     (lo, hi, y) or None
         ``lo``, ``hi`` shape (p,) (``-inf`` / ``inf`` for unbounded ends) and a representative
-        feasible ``y`` (d,); ``None`` when the polytope is empty. ``d = 1`` is solved exactly,
-        ``d >= 2`` with HiGHS (``scipy.optimize.linprog``).
+        feasible ``y`` (d,); ``None`` when the polytope is empty.
+
+    The ranges are those of the exact polytope (``slack = 0``, up to rounding) when it is not
+    empty, else those of the relaxed one. ``d = 1`` is an interval (:func:`_interval`);
+    ``d >= 2`` is solved exactly by vertex and extreme-ray enumeration
+    (:func:`synth.polytope.polyhedron_ranges`): the maximum of a linear function over a
+    polyhedron is attained at a vertex or is infinite along a ray, so no iterative solver is
+    involved. The representative is then the centroid of the vertices.
     """
     d = Cn.shape[1]
     if d == 0:
@@ -313,8 +321,11 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
                 los.append(min(u, w))
                 his.append(max(u, w))
         return np.array(los), np.array(his), np.array([y])
-    exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack), strict=False)
-    return exact if exact is not None else _polytope_lp(c0, Cn, obj0, objd, slack)
+    for c in (c0, c0 + slack):
+        res = polyhedron_ranges(c, Cn, obj0, objd)
+        if res is not None:
+            return res.lo, res.hi, res.point
+    return None
 
 
 def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[float, float] | None:
@@ -336,56 +347,6 @@ def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[floa
         if not empty and lo <= hi:
             return lo, hi
     return None
-
-
-def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array, slack: Array,
-                 strict: bool = True) -> tuple[Array, Array, Array] | None:
-    """:func:`_polytope` for ``d >= 2`` with HiGHS. ``strict=False``: numerical trouble -> ``None``."""
-    from scipy.optimize import linprog
-
-    d = Cn.shape[1]
-    A_ub, b_ub = -Cn, c0 + slack
-    bounds = [(None, None)] * d
-
-    def lp(c: Array) -> Any:
-        res: Any = None
-        for opts in ({"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
-                     {"presolve": False}, {}):
-            res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs", options=opts)
-            if res.status in (0, 2, 3):
-                return res
-        if strict:
-            raise SolverError("highs", f"linprog status {res.status}: {res.message}",
-                              problem={"c": c, "A_ub": A_ub, "b_ub": b_ub}, result=res)
-        return None
-
-    res = lp(np.zeros(d))
-    if res is None or res.status != 0:
-        return None
-    pts = [res.x]
-    lo, hi = obj0.copy(), obj0.copy()
-    for j in range(obj0.shape[0]):
-        e = objd[j]
-        if float(np.max(np.abs(e), initial=0.0)) <= 1e-13:
-            continue
-        for sense in (1.0, -1.0):
-            r = lp(sense * e)
-            if r is None:
-                return None
-            if r.status == 0:
-                pts.append(r.x)
-                val = obj0[j] + float(e @ r.x)
-            elif r.status == 3:
-                val = -sense * np.inf
-            elif strict:  # infeasible after a feasible start
-                raise SolverError("highs", f"range LP infeasible after a feasible start: {r.message}", result=r)
-            else:
-                return None
-            if sense > 0:
-                lo[j] = val
-            else:
-                hi[j] = val
-    return lo, hi, np.mean(pts, axis=0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -415,7 +376,7 @@ class ForwardModel:
     Construction validates the state and solves, once, the linear system of every mode
     assignment for a symbolic command: velocity, forces and every equality and sign test of
     every assignment become rows of one matrix, linear in the (scaled) command. :meth:`predict`
-    is then one matrix product and one comparison, plus an interval or LP when forces are
+    is then one matrix product and one comparison, plus an interval or a small polytope when forces are
     indeterminate. :func:`predict` keeps the model of the last state it saw.
 
     Parameters

@@ -24,6 +24,8 @@ from synth.polygon import Polygon
 from synth.problem import Pose
 from synth.state import ContactState, contact_state
 
+from .test_polytope import boxed_ranges
+
 Array = NDArray[np.float64]
 ROOT = Path(__file__).resolve().parent.parent
 BOX_FILE = ROOT / "problems" / "box-on-table.toml"
@@ -221,6 +223,59 @@ def test_every_solution_satisfies_balance_and_coulomb_in_physical_space(K: int) 
                 check_physical(state, v_c, sol)
                 n_sol += 1
     assert n_sol > 0
+
+
+def jammed_four_contact_state() -> tuple[ContactState, Array]:
+    """The four-contact state and command on which HiGHS returned "model_status is Unknown" (issue 11).
+
+    Drawn by ``random_state`` in ``test_every_solution_satisfies_balance_and_coulomb_in_physical_space[4]``
+    (trial 15), its values copied exactly.
+    """
+    rho = 0.853465919115318
+    rows = [([0.9342397303452896, 0.3566456592254566], [-2.037360340629003, 0.8786734232853274],
+             [1.3647634575401606, -1.433912190945806], 1.1117283590043625),
+            ([-0.987194860370556, 0.1595189883931009], [-1.0039844027676974, -0.726712336342925],
+             [0.331387519678855, 0.17147356868244645], 1.0574896670823577),
+            ([-0.3789853326224812, -0.9254026786523947], [1.1023026180536808, -0.9855639652628112],
+             [-1.7748995011425233, 0.4303251976023326], 0.20448901349537973),
+            ([-0.669903532888531, 0.742448150798064], [1.3815797812183241, 1.176552042059508],
+             [-2.0541766643071666, -1.7317908097199866], 0.676606196550523)]
+    cs = tuple(ContactGeometry("B", np.array(n), math.atan2(n[1], n[0]), 0.0, 0.0, np.array(c), np.array(r), 0.5,
+                               1.0, rho, mu) for n, c, r, mu in rows)
+    B = np.array([[0.5553087600797681, -0.15989836205866087, -0.1410446158595606],
+                  [-0.15989836205866087, 1.1368909340956308, 0.8018317860883966],
+                  [-0.1410446158595606, 0.8018317860883966, 5.387948013523835]])
+    state = ContactState(cs, B, Pose(-0.6725968830888425, -0.5552387676604785, 0.3748994839392905), rho)
+    return state, np.array([-3.305310447835968, -38.51353069169074, -90.16794876645169])
+
+
+def test_the_four_contact_state_highs_failed_on_has_a_free_motion_and_a_jam() -> None:
+    """The issue-11 instance: a three-contact lift-off and a jam whose forces equal a brute-force enumeration."""
+    state, v_c = jammed_four_contact_state()
+    pred = predict(state, v_c, method="reference")
+    assert pred.status == "ambiguous" and len(pred.solutions) == 2
+    for sol in pred.solutions:
+        check_physical(state, v_c, sol)
+    free, jam = pred.solutions
+    assert free.modes == ("separate", "separate", "separate", "stick") and not free.indeterminate
+    assert jam.indeterminate and jam.velocity_unique and np.allclose(jam.v_o, 0.0, atol=1e-9)
+    # v_o = 0: every force lam = (lam_n, lam_t) with G lam = -B v_c in the four cones, by the
+    # brute-force boxed enumeration over an independent parametrization lam = lam_p + Z y.
+    G = np.hstack([state.N, state.F])
+    lam_p = np.linalg.lstsq(G, -state.damping @ v_c, rcond=None)[0]
+    Z = np.linalg.svd(G)[2][3:].T  # (8, 5) null space of G
+    cone = np.zeros((12, 8))
+    for k, mu in enumerate(state.mu):
+        cone[3 * k, k] = 1.0  # lam_n >= 0
+        cone[3 * k + 1, k], cone[3 * k + 1, 4 + k] = mu, -1.0  # mu lam_n - lam_t >= 0
+        cone[3 * k + 2, k], cone[3 * k + 2, 4 + k] = mu, 1.0  # mu lam_n + lam_t >= 0
+    ref = boxed_ranges(cone @ lam_p, cone @ Z, lam_p, Z)
+    assert ref is not None and jam.lam_n_range is not None and jam.lam_t_range is not None
+    lo, hi = np.concatenate([jam.lam_n_range[:, 0], jam.lam_t_range[:, 0]]), np.concatenate(
+        [jam.lam_n_range[:, 1], jam.lam_t_range[:, 1]])
+    assert np.array_equal(np.isinf(lo), np.isinf(ref[0])) and np.array_equal(np.isinf(hi), np.isinf(ref[1]))
+    fin = np.isfinite(ref[0])
+    np.testing.assert_allclose(lo[fin], ref[0][fin], rtol=1e-7, atol=1e-7 * float(np.max(np.abs(lam_p))))
 
 
 def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts() -> None:
