@@ -199,24 +199,33 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_predict(args: argparse.Namespace) -> int:
     """Print every motion the forward model admits for a commanded velocity at the start."""
+    import math
+
     from .forward import predict
     from .state import contact_state
 
     problem = _load(args.file)
-    pred = predict(contact_state(problem), args.velocity)
+    state = contact_state(problem)
+    pred = predict(state, args.velocity)
     if args.json:
         print(json.dumps(pred.to_dict(), indent=2))
         return 0
+    # Round-off below 1e-12 of the natural scale prints as 0: |v_c|_inf for speeds,
+    # |v_c|_inf max(diag B) for forces. A non-finite number is never printed as a number.
+    vscale = max(abs(float(x)) for x in args.velocity) or 1.0
+    fscale = vscale * max(float(b) for b in state.damping.diagonal())
 
-    def num(x: float) -> str:
-        return f"{x:.6g}" if abs(x) > 1e-12 else "0"
+    def num(x: float, scale: float = vscale) -> str:
+        if not math.isfinite(x):
+            return "nan" if math.isnan(x) else "inf" if x > 0 else "-inf"
+        return f"{x:.6g}" if abs(x) > 1e-12 * scale else "0"
 
-    def vec(a: Any) -> str:
-        return "(" + ", ".join(num(float(x)) for x in a) + ")"
+    def vec(a: Any, scale: float = vscale) -> str:
+        return "(" + ", ".join(num(float(x), scale) for x in a) + ")"
 
-    def rng(r: Any) -> str:
+    def rng(r: Any, scale: float = vscale) -> str:
         lo, hi = (float(x) for x in r)
-        return f"[{num(lo) if lo > -float('inf') else '-inf'}, {num(hi) if hi < float('inf') else 'inf'}]"
+        return f"[{num(lo, scale)}, {num(hi, scale)}]"
 
     n = len(pred.solutions)
     print(f"{problem.name or args.file}: v_c = {vec(args.velocity)}  ->  {pred.status} "
@@ -228,12 +237,12 @@ def cmd_predict(args: argparse.Namespace) -> int:
         head = ("contact", "mode", "lam_n", "lam_t", "n'.v_o", "v_f.v_o")
         print(f"  {head[0]:<44} {head[1]:<9} " + " ".join(f"{h:>11}" for h in head[2:]))
         for k, spec in enumerate(problem.contacts):
-            print(f"  {k}: {spec.describe():<41} {sol.modes[k]:<9} {num(float(sol.lam_n[k])):>11} "
-                  f"{num(float(sol.lam_t[k])):>11} {num(float(sol.normal_speed[k])):>11} "
+            print(f"  {k}: {spec.describe():<41} {sol.modes[k]:<9} {num(float(sol.lam_n[k]), fscale):>11} "
+                  f"{num(float(sol.lam_t[k]), fscale):>11} {num(float(sol.normal_speed[k])):>11} "
                   f"{num(float(sol.sliding_speed[k])):>11}")
             if sol.lam_n_range is not None and sol.lam_t_range is not None:
-                print(f"     lam_n in {rng(sol.lam_n_range[k])}, lam_t in {rng(sol.lam_t_range[k])}")
-        print(f"  reaction (F_x, F_y, tau/rho) = {vec(sol.reaction)}")
+                print(f"     lam_n in {rng(sol.lam_n_range[k], fscale)}, lam_t in {rng(sol.lam_t_range[k], fscale)}")
+        print(f"  reaction (F_x, F_y, tau/rho) = {vec(sol.reaction, fscale)}")
         if sol.v_o_range is not None:
             print("  v_o ranges: " + ", ".join(f"{c} in {rng(r)}" for c, r in zip("xyq", sol.v_o_range, strict=True)))
     return 0

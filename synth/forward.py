@@ -53,7 +53,7 @@ import itertools
 import math
 import os
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 from typing import Any
 
@@ -560,9 +560,26 @@ class ForwardModel:
         Raises
         ------
         InputError
-            ``v_c`` is not three finite numbers.
+            ``v_c`` is not three finite numbers, or the result is not representable in floating
+            point (a velocity or force beyond ``1.8e308``).
+
+        Notes
+        -----
+        The model is positively homogeneous: ``v_c -> c v_c`` (``c > 0``) scales every velocity
+        and force by ``c``. A command with ``max |v_c|`` outside ``[2^-500, 2^500]`` is scaled by
+        a power of two first and the results scaled back, both exact, so that ``|v_c|^2`` neither
+        overflows nor underflows: the result is that of the command ``v_c`` exactly when it is
+        representable.
         """
         v = _as_velocity(v_c)
+        m = float(np.max(np.abs(v)))
+        e = 0 if m == 0.0 or _PRESCALE_MIN <= m <= _PRESCALE_MAX else math.frexp(m)[1]
+        with np.errstate(over="ignore", invalid="ignore"):
+            pred = self._predict(np.ldexp(v, -e) if e else v)
+            return _representable(pred, e, v, self.beta)
+
+    def _predict(self, v: Array) -> Prediction:
+        """:meth:`predict` for a command with ``max |v|`` in ``[2^-500, 2^500]`` (or zero)."""
         vx, vy, vq = v.tolist()
         s = math.sqrt(vx * vx + vy * vy + vq * vq)
         if s == 0.0:
@@ -821,12 +838,12 @@ class ForwardModel:
         Bl = self._Bl
         d = (v - v_o).tolist()
         r = reaction.tolist()
-        return math.sqrt(sum((Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] + r[i]) ** 2 for i in range(3)))
+        return math.hypot(*(Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] + r[i] for i in range(3)))
 
     def _solution_row(self, y: Array, s: float, v: Array) -> Solution:
         """A :class:`Solution` from a regular assignment's output row (unique forces)."""
         K, tol = self.K, self.tol
-        ph = y[:self.nphys] * (s * self.phys)
+        ph = (y[:self.nphys] * s) * self.phys  # in this order: s beta may overflow where the forces do not
         yl = y.tolist()
         Vl, lam = yl[:3], yl[3:3 + 2 * K]
         g0 = 3 + 2 * K + 3 + 2 * K
@@ -844,9 +861,9 @@ class ForwardModel:
                   s: float, v: Array) -> Solution:
         """A :class:`Solution` in physical units from scaled velocity and forces."""
         K, tol = self.K, self.tol
-        fs = self.beta * s
+        beta = self.beta
         v_o = V * s
-        ln, lt = lam[:K] * fs, lam[K:] * fs
+        ln, lt = (lam[:K] * s) * beta, (lam[K:] * s) * beta  # s beta may overflow where the forces do not
         reaction = self.N @ ln + self.F @ lt
         Vl, ll = V.tolist(), lam.tolist()
         tv = tol * max(1.0, abs(Vl[0]), abs(Vl[1]), abs(Vl[2]))
@@ -855,12 +872,52 @@ class ForwardModel:
         lam_n_range = lam_t_range = v_o_range = None
         if rng is not None:
             lo, hi = rng
-            lam_n_range = np.column_stack([lo[:K], hi[:K]]) * fs
-            lam_t_range = np.column_stack([lo[K:], hi[K:]]) * fs
+            lam_n_range = (np.column_stack([lo[:K], hi[:K]]) * s) * beta
+            lam_t_range = (np.column_stack([lo[K:], hi[K:]]) * s) * beta
         if vrng is not None:
             v_o_range = np.column_stack(vrng) * s
         return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
+
+
+#: Commands with ``max |v_c|`` outside ``[_PRESCALE_MIN, _PRESCALE_MAX]`` are predicted scaled by
+#: a power of two (:meth:`ForwardModel.predict`): their squares would leave the normal floats.
+_PRESCALE_MIN, _PRESCALE_MAX = 2.0**-500, 2.0**500
+
+_POINT_FIELDS = ("v_o", "lam_n", "lam_t", "reaction", "normal_speed", "sliding_speed")
+_RANGE_FIELDS = ("lam_n_range", "lam_t_range", "v_o_range")
+_FIELD_NAMES = {"v_o": "velocity v_o", "lam_n": "normal force lam_n", "lam_t": "tangential force lam_t",
+                "reaction": "reaction", "normal_speed": "normal speed n'.v_o", "sliding_speed": "sliding speed v_f.v_o",
+                "lam_n_range": "range of lam_n", "lam_t_range": "range of lam_t", "v_o_range": "range of v_o"}
+
+
+def _representable(pred: Prediction, e: int, v: Array, beta: float) -> Prediction:
+    """``pred`` with every velocity and force times ``2^e``; :class:`InputError` if one is not finite.
+
+    A range end may be infinite (an unbounded family) only where it is infinite in ``pred``.
+    Called with overflow warnings silenced: an overflow is detected here and reported.
+    """
+    out = []
+    for sol in pred.solutions:
+        vals: dict[str, Any] = {}
+        for name in _POINT_FIELDS + _RANGE_FIELDS:
+            a = getattr(sol, name)
+            if a is None:
+                vals[name] = None
+                continue
+            b = np.ldexp(a, e) if e else a
+            ok = np.isfinite(b) if name in _POINT_FIELDS else np.isfinite(b) | (np.isinf(a) & (a == b))
+            if not np.all(ok):
+                raise InputError(
+                    f"the predicted {_FIELD_NAMES[name]} for v_c = {v.tolist()} is not representable: it exceeds "
+                    f"the largest float 1.8e308 (|v_c|_inf = {float(np.max(np.abs(v))):.3g}, max diag(B) = "
+                    f"{beta:.3g}); scale the command or the damping down")
+            vals[name] = b
+        res = float(np.ldexp(sol.residual, e)) if e else sol.residual
+        if not math.isfinite(res):  # rounding-level: infinite only when the forces overflow
+            raise InputError(f"the forward model's balance residual for v_c = {v.tolist()} is not finite")
+        out.append(replace(sol, residual=res, **vals) if e else sol)
+    return Prediction(pred.status, tuple(out)) if e else pred
 
 
 def _same_family(a: Solution, b: Solution) -> bool:

@@ -63,7 +63,9 @@ doubt" and the case goes to the reference:
   a face contact pushed exactly along its friction cone's edge) within a factor of their
   thresholds;
 * a zero command, more than two contacts, invalid input (the reference raises the error), a
-  damping matrix that is not exactly symmetric, non-finite contact data.
+  damping matrix that is not exactly symmetric, non-finite contact data;
+* a command whose ``|v_c|^2`` overflows or leaves the normal floats (the reference scales it by
+  a power of two), a velocity or force that overflows (the reference raises the error).
 """
 
 from __future__ import annotations
@@ -320,7 +322,9 @@ def _solution(V: tuple[float, float, float], m: float, ln: list[float], lt: list
     ux = b00 * dx + b01 * dy + b02 * dq + rx
     uy = b10 * dx + b11 * dy + b12 * dq + ry
     uq = b20 * dx + b21 * dy + b22 * dq + rq
-    res = _sqrt(ux * ux + uy * uy + uq * uq)
+    res = _hypot(ux, uy, uq)
+    if not res < _INF or not all(map(_isfinite, vals)):  # an overflow (huge B or v_c): the reference reports it
+        raise _Fallback("a velocity or force overflows")
     if rng is None:
         arr = np.array(vals)
         if K == 1:
@@ -329,6 +333,8 @@ def _solution(V: tuple[float, float, float], m: float, ln: list[float], lt: list
         return _make_solution(arr[:3], modes, arr[3:5], arr[5:7], arr[7:10], False, None, None, None,
                               arr[10:12], arr[12:14], res)
     vals += [x * fs for x in rng]  # (lo, hi) of lam_n_0, lam_n_1, lam_t_0, lam_t_1 (two contacts)
+    if not all(map(_isfinite, (x * fs for x in rng if -_INF < x < _INF))):
+        raise _Fallback("a force range overflows")
     arr = np.array(vals)
     return _make_solution(arr[:3], modes, arr[3:5], arr[5:7], arr[7:10], True, arr[14:18].reshape(2, 2),
                           arr[18:22].reshape(2, 2), None, arr[10:12], arr[12:14], res)
@@ -489,9 +495,12 @@ def _finish(cands: list[_Cand], pair: tuple[float, float, float] | None, ctx: _C
 #: problem's, the same from call to call.
 _last_damping: list[Any] = [None]
 _sqrt = math.sqrt
+_hypot = math.hypot
+_isfinite = math.isfinite
 _NINF = -math.inf
 _F64 = np.dtype(np.float64)
 _UNIT = 1.0 - 1e-9
+_TINY2 = 2.0**-1000
 
 
 def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
@@ -536,7 +545,7 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
         vx, vy, vq = _command(v_c)
     s = vx * vx + vy * vy + vq * vq
     if s - s != 0.0:
-        raise _Fallback("command is not finite")
+        raise _Fallback("command is not finite, or |v_c|^2 overflows")
     # The contacts: (n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu), the same floats as state.N, state.F;
     # with |n'|, |v_f|, and the constants of the rejection thresholds.
     cs: list[tuple[float, float, float, float, float, float, float]] = []
@@ -582,6 +591,8 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
         return Prediction("unique", (free,))
     if s == 0.0:
         raise _Fallback("zero command")
+    if s < _TINY2:
+        raise _Fallback("|v_c|^2 below the normal floats (the reference scales such a command)")
     s = _sqrt(s)
     if wnorm > 1e-4 / tol:
         raise _Fallback("damping ill-conditioned")

@@ -656,3 +656,95 @@ def test_cli_predict_table_and_bad_velocity() -> None:
         r = run_cli("predict", "problems/box-on-table.toml", "--velocity", bad)
         assert r.returncode == 2
         assert "--velocity" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_predict_prints_a_huge_command_exactly_scaled() -> None:
+    """`--velocity=1e308,-1e308,0` prints 1e308 times the motion of (1, -1, 0), not NaN shown as 0 (issue 10)."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1e308,-1e308,0", "--json")
+    assert r.returncode == 0, r.stderr
+    (sol,) = json.loads(r.stdout)["solutions"]
+    ref = predict(box_state(), [1.0, -1.0, 0.0]).unique()
+    assert sol["modes"] == list(ref.modes) == ["slide+", "slide+"]
+    for key in ("v_o", "lam_n", "lam_t", "reaction"):
+        np.testing.assert_allclose(sol[key], 1e308 * getattr(ref, key), rtol=1e-12, atol=1e-12 * 1e308)
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1e308,-1e308,0")
+    assert r.returncode == 0 and "v_o = (7e+307, 0, 0)" in r.stdout and "nan" not in r.stdout, r.stdout
+
+
+def test_cli_predict_of_a_motion_beyond_the_floats_is_a_one_line_error() -> None:
+    """A command whose motion overflows (sliding speed 3.4e308) exits 1 with one line naming it, no traceback."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1.7e308,0,1.7e308")
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert r.stdout == "" and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "not representable" in r.stderr and "1.7e+308" in r.stderr
+
+
+@pytest.mark.parametrize("method", ["auto", "reference"])
+def test_an_overflowing_motion_is_an_input_error_never_nan(method: str) -> None:
+    """Velocities or forces beyond 1.8e308 (huge command or damping) raise InputError; nothing is NaN."""
+    with pytest.raises(InputError, match="not representable"):
+        predict(box_state(), [1.7e308, 0.0, 1.7e308], method=method)
+    with pytest.raises(InputError, match="normal force"):  # B = 1e300: forces of 1e310
+        predict(box_state(damping=1e300), [0.0, -1e10, 0.0], method=method)
+    sol = predict(box_state(damping=1e300), [0.0, -1e-10, 0.0], method=method).unique()  # forces of 1e290
+    np.testing.assert_allclose(sol.lam_n.sum(), 1e290, rtol=1e-12)
+    sol = predict(box_state(damping=1e300), [0.0, 1e10, 0.0], method=method).unique()  # lifts off: no force
+    assert sol.modes == ("separate", "separate") and np.all(sol.lam_n == 0) and np.all(np.isfinite(sol.v_o))
+
+
+SCALE_STATES = [("box", box_state()), ("lever", lever_state(0.5)), ("wedge", wedge_state(0.6))] + [
+    (f"random-{K}-{i}", random_state(np.random.default_rng(40 + 10 * K + i), K)) for K in (1, 2, 3) for i in range(3)]
+
+
+def _values(sol: Solution) -> Array:
+    """Every velocity and force of ``sol`` (finite range ends only), as one vector."""
+    parts = [sol.v_o, sol.lam_n, sol.lam_t, sol.reaction, sol.normal_speed, sol.sliding_speed]
+    parts += [r.ravel() for r in (sol.lam_n_range, sol.lam_t_range, sol.v_o_range) if r is not None]
+    return np.concatenate(parts)
+
+
+@pytest.mark.parametrize("method", ["auto", "reference"])
+@pytest.mark.parametrize(("name", "state"), SCALE_STATES, ids=[n for n, _ in SCALE_STATES])
+def test_scaling_the_command_scales_every_velocity_and_force(name: str, state: ContactState, method: str) -> None:
+    """v_c -> c v_c (c = 1e-300 ... 1e300, and powers of two) scales the motion by c while representable."""
+    rng = np.random.default_rng(len(name))
+    for _ in range(4):
+        v = rng.normal(size=3)
+        base = predict(state, v, method=method)
+        vals = [_values(s) for s in base.solutions]
+        top = max(float(np.max(np.abs(x[np.isfinite(x)]), initial=0.0)) for x in vals)
+        for c, exact in [(10.0**k, False) for k in range(-300, 301, 25)] + [(2.0**k, True) for k in (-990, -600, 600,
+                                                                                                     1000)]:
+            if top * c > 1e307 * 4:  # beyond the floats (the exact limit is tested above)
+                with pytest.raises(InputError, match="not representable"):
+                    predict(state, c * v, method=method)
+                continue
+            pred = predict(state, c * v, method=method)
+            assert pred.status == base.status and len(pred.solutions) == len(base.solutions), (c, pred.status)
+            for s0, s1, x0 in zip(base.solutions, pred.solutions, vals, strict=True):
+                assert s1.modes == s0.modes and s1.indeterminate == s0.indeterminate
+                x1 = _values(s1)
+                assert np.array_equal(np.isinf(x1), np.isinf(x0))
+                fin = np.isfinite(x0)
+                if exact and method == "reference":  # a power of two changes no rounding
+                    assert np.array_equal(x1[fin], c * x0[fin]), c
+                else:
+                    np.testing.assert_allclose(x1[fin], c * x0[fin], rtol=1e-12, atol=1e-12 * c * max(top, 1.0))
+
+
+def test_cli_predict_table_names_non_finite_numbers(monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """The predict table prints nan / inf / -inf for non-finite values (never 0), and tiny values at their scale."""
+    import synth.cli as cli
+    import synth.forward as fwd
+
+    nan, inf = math.nan, math.inf
+    z = np.zeros(2)
+    odd = Solution(np.array([nan, inf, -inf]), ("stick", "stick"), np.array([nan, 1.0]), z, z.copy(), True,
+                   np.array([[0.0, inf], [1.0, 1.0]]), np.array([[-inf, inf], [0.0, 0.0]]), None, z.copy(), z.copy())
+    monkeypatch.setattr(fwd, "predict", lambda state, v: Prediction("unique", (odd,)))
+    assert cli.main(["predict", str(BOX_FILE), "--velocity=1e-20,-1e-20,0"]) == 0
+    out = capsys.readouterr().out
+    assert "v_o = (nan, inf, -inf)" in out and "v_c = (1e-20, -1e-20, 0)" in out
+    assert "lam_n in [0, inf], lam_t in [-inf, inf]" in out
+    assert out.splitlines()[4].split()[-4] == "nan"  # lam_n of contact 0
