@@ -99,7 +99,7 @@ def test_different_seeds_differ(box, ref):
 
 def test_dask_cluster_gives_the_local_results(box, ref):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=None) as cl:
+    with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=":0") as cl:
         res = sweep(box, N, seed=11, scheduler=cl.scheduler_address, scales=(1.0,))
     assert res.rows == ref.rows
     assert res.meta["executor"].startswith("dask ")
