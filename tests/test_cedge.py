@@ -43,6 +43,7 @@ def ruling_line(problem: Problem, spec: ContactSpec, phi: float) -> tuple[np.nda
     return N, float(N @ (fix[spec.fixed_index] - u0))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data(), st.floats(-0.5, 0.5))
@@ -63,6 +64,7 @@ def test_section_matches_independent_two_by_two_solve(pair: tuple[str, str], dat
         assert abs(exact_gap(sc.problem, s, sec.point)) < 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data())
@@ -75,6 +77,7 @@ def test_section_at_start_is_the_start(pair: tuple[str, str], data: st.DataObjec
     np.testing.assert_allclose(sec.point, sc.p, atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data())
@@ -188,6 +191,7 @@ def test_goal_orthogonal_to_tangent_raises() -> None:
         c_edge_tangent(gi, gj, np.array([0.0, 1.0, 0.3]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data())

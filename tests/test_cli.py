@@ -49,6 +49,7 @@ def test_command_json_has_the_documented_keys(method):
     assert (d["solver"] is None) == (method == "closed-form")
 
 
+@pytest.mark.slow
 def test_command_nominal_and_solver_flags():
     """`--nominal` ignores [uncertainty] and `--solver osqp` selects the backend."""
     robust = json.loads(run("command", CHAMFER, "--json").stdout)

@@ -70,6 +70,7 @@ def test_one_contact_command_moves_forward_model_at_v_t(sc):
     assert cmd.desired_modes[0] == "stick" or wanted, cmd.predicted
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=2, mu=0.2))
 def test_two_contact_command_moves_forward_model_along_c_edge(sc):

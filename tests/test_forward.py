@@ -278,6 +278,7 @@ def test_the_four_contact_state_highs_failed_on_has_a_free_motion_and_a_jam() ->
     np.testing.assert_allclose(lo[fin], ref[0][fin], rtol=1e-7, atol=1e-7 * float(np.max(np.abs(lam_p))))
 
 
+@pytest.mark.slow
 def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts() -> None:
     """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (1-2 contacts)."""
     rng = np.random.default_rng(7)
@@ -291,6 +292,7 @@ def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts()
     assert statuses.get("ambiguous", 0) >= 3, statuses  # the sample covers ambiguity
 
 
+@pytest.mark.slow
 def test_solution_set_matches_lcp_on_random_problems_with_three_contacts() -> None:
     """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (3 contacts)."""
     rng = np.random.default_rng(11)

@@ -122,6 +122,7 @@ def commands(state: ContactState, rng: np.random.Generator) -> Iterator[tuple[st
 # ---------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_fast_path_equals_reference_on_thousands_of_random_states() -> None:
     """Same status and solutions (modes, v_o, lam_n, lam_t, ranges) as the reference, 1 and 2 contacts."""
     rng = np.random.default_rng(2024)
@@ -169,6 +170,7 @@ def test_fast_path_equals_reference_on_the_named_cases() -> None:
     assert decided >= 0.8 * len(cases) * len(cmds)
 
 
+@pytest.mark.slow
 def test_generic_inverse_path_equals_reference(monkeypatch: pytest.MonkeyPatch) -> None:
     """With the determinant bounds disabled every assignment is decided from its explicit inverse."""
     monkeypatch.setattr(forward_fast, "_CHEAP", False)

@@ -72,6 +72,7 @@ def test_stored_without_outputs(path: Path) -> None:
     assert not dirty, f"{path.name}: cells {dirty} have stored outputs; clear them before committing"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_executes(path: Path, kernel_env: str) -> None:
     nb = nbformat.read(path, as_version=4)

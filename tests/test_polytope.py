@@ -111,6 +111,7 @@ def integer_polyhedra(draw: st.DrawFn) -> tuple[Array, Array, Array, Array]:
     return c0, Cn, obj0, objd
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 300})
 @given(integer_polyhedra(), st.integers(0, 2**32 - 1))
 def test_ranges_equal_an_independent_boxed_vertex_enumeration(poly: tuple[Array, Array, Array, Array],
@@ -133,6 +134,7 @@ def test_ranges_equal_an_independent_boxed_vertex_enumeration(poly: tuple[Array,
     assert np.all(c0 + Cn @ y >= -1e-9 * max(1.0, float(np.max(np.abs(y))))), "the point is not in the polyhedron"
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 150})
 @given(integer_polyhedra())
 def test_ranges_equal_highs_where_highs_gives_a_definite_answer(poly: tuple[Array, Array, Array, Array]) -> None:

@@ -103,6 +103,7 @@ def test_bad_file_raises_specific_error(stem: str) -> None:
     assert isinstance(info.value, ValueError)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", sorted(BAD_CASES))
 def test_cli_check_reports_bad_file_without_traceback(stem: str) -> None:
     """`python -m synth check FILE` exits 1 with one `error: FILE: FIELD: reason` line on stderr."""

@@ -297,6 +297,7 @@ def test_problems_with_errors_are_shown_as_errors(built):
     assert built["report"].n_failed == 1  # only the file that does not load
 
 
+@pytest.mark.slow
 def test_progress_lines_and_exit_code_of_the_cli(tmp_path):
     """`python -m synth compare` (two workers) prints one progress line per problem and exits 1 when a
     file does not load; the report is still written."""

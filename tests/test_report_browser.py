@@ -65,6 +65,7 @@ def run_chromium(binary: Path, tmp: Path, *args: str) -> subprocess.CompletedPro
     return p
 
 
+@pytest.mark.slow
 def test_every_image_loads_in_chromium(chromium, report_dir, tmp_path):
     """In a copy of the page with a tiny load-time script, every <img> is complete with a natural width."""
     html = (report_dir / "index.html").read_text(encoding="utf-8")
@@ -80,6 +81,7 @@ def test_every_image_loads_in_chromium(chromium, report_dir, tmp_path):
     assert "ProblemFileError" in p.stdout  # the error row is rendered too
 
 
+@pytest.mark.slow
 def test_screenshot_is_a_non_blank_page(chromium, report_dir, tmp_path):
     """A 1280x2000 screenshot of the report is a valid PNG with text, tables and pictures on it."""
     shot = tmp_path / "screenshot.png"

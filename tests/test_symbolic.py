@@ -176,6 +176,7 @@ def _curvature_of_samples(pts: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
     return T, (d2 - float(d2 @ T) * T) / float(d1 @ d1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data())
@@ -196,6 +197,7 @@ def test_c_edge_curvature_matches_traced_curve(pair: tuple[str, str], data: st.D
         assert abs(float(t @ g.n_prime)) < 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", PAIRS)
 @settings(**SETTINGS)
 @given(st.data())
