@@ -572,11 +572,20 @@ class ForwardModel:
         representable.
         """
         v = _as_velocity(v_c)
-        m = float(np.max(np.abs(v)))
+        vx, vy, vq = v.tolist()
+        m = max(abs(vx), abs(vy), abs(vq))
         e = 0 if m == 0.0 or _PRESCALE_MIN <= m <= _PRESCALE_MAX else math.frexp(m)[1]
-        with np.errstate(over="ignore", invalid="ignore"):
-            pred = self._predict(np.ldexp(v, -e) if e else v)
-            return _representable(pred, e, v, self.beta)
+        try:
+            if e or m * self.beta > _GUARD:  # an overflow is possible: detected and reported, not warned
+                with np.errstate(over="ignore", invalid="ignore"):
+                    pred = self._predict(np.ldexp(v, -e) if e else v)
+                    return _scaled(pred, e) if e else _checked(pred)
+            return _checked(self._predict(v))
+        except _Overflow as exc:
+            raise InputError(
+                f"the predicted {exc.args[0]} for v_c = {v.tolist()} is not representable: it exceeds the largest "
+                f"float 1.8e308 (|v_c|_inf = {m:.3g}, max diag(B) = {self.beta:.3g}); scale the command or the "
+                "damping down") from None
 
     def _predict(self, v: Array) -> Prediction:
         """:meth:`predict` for a command with ``max |v|`` in ``[2^-500, 2^500]`` (or zero)."""
@@ -872,9 +881,13 @@ class ForwardModel:
         lam_n_range = lam_t_range = v_o_range = None
         if rng is not None:
             lo, hi = rng
+            if _largest_finite(lo, hi) * s * beta > _FLOAT_MAX:
+                raise _Overflow("range of the contact forces")
             lam_n_range = (np.column_stack([lo[:K], hi[:K]]) * s) * beta
             lam_t_range = (np.column_stack([lo[K:], hi[K:]]) * s) * beta
         if vrng is not None:
+            if _largest_finite(*vrng) * s > _FLOAT_MAX:
+                raise _Overflow("range of v_o")
             v_o_range = np.column_stack(vrng) * s
         return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
@@ -883,6 +896,10 @@ class ForwardModel:
 #: Commands with ``max |v_c|`` outside ``[_PRESCALE_MIN, _PRESCALE_MAX]`` are predicted scaled by
 #: a power of two (:meth:`ForwardModel.predict`): their squares would leave the normal floats.
 _PRESCALE_MIN, _PRESCALE_MAX = 2.0**-500, 2.0**500
+#: Below ``max |v_c| max(diag B) = _GUARD`` no velocity or force can overflow (in the scaled
+#: units of the mode systems every value is far below ``1e100``), so numpy's overflow warnings
+#: need not be silenced (:meth:`ForwardModel.predict`); the results are checked in any case.
+_GUARD = 1e200
 
 _POINT_FIELDS = ("v_o", "lam_n", "lam_t", "reaction", "normal_speed", "sliding_speed")
 _RANGE_FIELDS = ("lam_n_range", "lam_t_range", "v_o_range")
@@ -891,11 +908,38 @@ _FIELD_NAMES = {"v_o": "velocity v_o", "lam_n": "normal force lam_n", "lam_t": "
                 "lam_n_range": "range of lam_n", "lam_t_range": "range of lam_t", "v_o_range": "range of v_o"}
 
 
-def _representable(pred: Prediction, e: int, v: Array, beta: float) -> Prediction:
-    """``pred`` with every velocity and force times ``2^e``; :class:`InputError` if one is not finite.
+class _Overflow(Exception):
+    """A velocity or force of a prediction is beyond the floats; ``args[0]`` says which."""
+
+
+_FLOAT_MAX = float(np.finfo(float).max)
+
+
+def _largest_finite(lo: Array, hi: Array) -> float:
+    """``max |x|`` over the finite entries of ``lo`` and ``hi`` (0 if none)."""
+    return max([abs(x) for x in lo.tolist() + hi.tolist() if -math.inf < x < math.inf], default=0.0)
+
+
+def _checked(pred: Prediction) -> Prediction:
+    """``pred``, after checking that every velocity and force is finite (else :class:`_Overflow`).
+
+    Infinite range ends are checked where they are formed (:meth:`ForwardModel._solution`). The
+    residual ``|B (v_c - v_o) + N lam_n + F lam_t|`` (``B`` positive definite, ``hypot``) is finite
+    only when ``v_o``, the forces and the reaction are; the speeds are checked one by one.
+    """
+    isfinite = math.isfinite
+    for sol in pred.solutions:
+        if not (isfinite(sol.residual) and all(map(isfinite, sol.normal_speed.tolist()))
+                and all(map(isfinite, sol.sliding_speed.tolist()))):
+            bad = [f for f in _POINT_FIELDS if not np.isfinite(getattr(sol, f)).all()]
+            raise _Overflow(_FIELD_NAMES[bad[0]] if bad else "balance residual")
+    return pred
+
+
+def _scaled(pred: Prediction, e: int) -> Prediction:
+    """``pred`` with every velocity and force times ``2^e`` (exact); :class:`_Overflow` if one is not finite.
 
     A range end may be infinite (an unbounded family) only where it is infinite in ``pred``.
-    Called with overflow warnings silenced: an overflow is detected here and reported.
     """
     out = []
     for sol in pred.solutions:
@@ -905,19 +949,15 @@ def _representable(pred: Prediction, e: int, v: Array, beta: float) -> Predictio
             if a is None:
                 vals[name] = None
                 continue
-            b = np.ldexp(a, e) if e else a
-            ok = np.isfinite(b) if name in _POINT_FIELDS else np.isfinite(b) | (np.isinf(a) & (a == b))
-            if not np.all(ok):
-                raise InputError(
-                    f"the predicted {_FIELD_NAMES[name]} for v_c = {v.tolist()} is not representable: it exceeds "
-                    f"the largest float 1.8e308 (|v_c|_inf = {float(np.max(np.abs(v))):.3g}, max diag(B) = "
-                    f"{beta:.3g}); scale the command or the damping down")
+            b = np.ldexp(a, e)
+            if not np.array_equal(np.isfinite(b), np.isfinite(a) if name in _RANGE_FIELDS else np.ones(a.shape, bool)):
+                raise _Overflow(_FIELD_NAMES[name])
             vals[name] = b
-        res = float(np.ldexp(sol.residual, e)) if e else sol.residual
-        if not math.isfinite(res):  # rounding-level: infinite only when the forces overflow
-            raise InputError(f"the forward model's balance residual for v_c = {v.tolist()} is not finite")
-        out.append(replace(sol, residual=res, **vals) if e else sol)
-    return Prediction(pred.status, tuple(out)) if e else pred
+        res = float(np.ldexp(sol.residual, e))
+        if not math.isfinite(res):
+            raise _Overflow("balance residual")
+        out.append(replace(sol, residual=res, **vals))
+    return Prediction(pred.status, tuple(out))
 
 
 def _same_family(a: Solution, b: Solution) -> bool:

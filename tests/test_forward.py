@@ -686,7 +686,7 @@ def test_an_overflowing_motion_is_an_input_error_never_nan(method: str) -> None:
     """Velocities or forces beyond 1.8e308 (huge command or damping) raise InputError; nothing is NaN."""
     with pytest.raises(InputError, match="not representable"):
         predict(box_state(), [1.7e308, 0.0, 1.7e308], method=method)
-    with pytest.raises(InputError, match="normal force"):  # B = 1e300: forces of 1e310
+    with pytest.raises(InputError, match="force.*not representable"):  # B = 1e300: forces of 1e310
         predict(box_state(damping=1e300), [0.0, -1e10, 0.0], method=method)
     sol = predict(box_state(damping=1e300), [0.0, -1e-10, 0.0], method=method).unique()  # forces of 1e290
     np.testing.assert_allclose(sol.lam_n.sum(), 1e290, rtol=1e-12)
