@@ -34,10 +34,11 @@ matrix product and vectorized sign checks. Singular systems are handled exactly:
 
 * *forces statically indeterminate* (``v_o`` unique, e.g. two sticking contacts): the velocity
   is checked, and the set of contact forces compatible with Coulomb's law at that velocity is
-  computed (an interval, or a small LP with HiGHS); a representative and the force ranges are
-  returned and the solution is marked ``indeterminate``;
+  computed (an interval, or a small polytope ranged exactly by vertex enumeration,
+  :mod:`synth.polytope`); a representative and the force ranges are returned and the solution
+  is marked ``indeterminate``;
 * *velocity not unique* (e.g. ``n'^T B^-1 e = 0`` for a sliding contact): the solution family is
-  an LP polytope; its velocity and force ranges are returned (``v_o_range``).
+  a polytope; its velocity and force ranges are returned (``v_o_range``).
 
 Solutions are then grouped by velocity (a solution on the boundary between modes is found by
 several assignments; it is reported once), and every contact's label is derived from the values:
@@ -52,14 +53,15 @@ import itertools
 import math
 import os
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError, SolverError
+from .errors import InputError
+from .polytope import polyhedron_ranges
 from .state import ContactState
 
 Array = NDArray[np.float64]
@@ -280,8 +282,14 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
     -------
     (lo, hi, y) or None
         ``lo``, ``hi`` shape (p,) (``-inf`` / ``inf`` for unbounded ends) and a representative
-        feasible ``y`` (d,); ``None`` when the polytope is empty. ``d = 1`` is solved exactly,
-        ``d >= 2`` with HiGHS (``scipy.optimize.linprog``).
+        feasible ``y`` (d,); ``None`` when the polytope is empty.
+
+    The ranges are those of the exact polytope (``slack = 0``, up to rounding) when it is not
+    empty, else those of the relaxed one. ``d = 1`` is an interval (:func:`_interval`);
+    ``d >= 2`` is solved exactly by vertex and extreme-ray enumeration
+    (:func:`synth.polytope.polyhedron_ranges`): the maximum of a linear function over a
+    polyhedron is attained at a vertex or is infinite along a ray, so no iterative solver is
+    involved. The representative is then the centroid of the vertices.
     """
     d = Cn.shape[1]
     if d == 0:
@@ -313,8 +321,11 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
                 los.append(min(u, w))
                 his.append(max(u, w))
         return np.array(los), np.array(his), np.array([y])
-    exact = _polytope_lp(c0, Cn, obj0, objd, np.zeros_like(slack), strict=False)
-    return exact if exact is not None else _polytope_lp(c0, Cn, obj0, objd, slack)
+    for c in (c0, c0 + slack):
+        res = polyhedron_ranges(c, Cn, obj0, objd)
+        if res is not None:
+            return res.lo, res.hi, res.point
+    return None
 
 
 def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[float, float] | None:
@@ -336,56 +347,6 @@ def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[floa
         if not empty and lo <= hi:
             return lo, hi
     return None
-
-
-def _polytope_lp(c0: Array, Cn: Array, obj0: Array, objd: Array, slack: Array,
-                 strict: bool = True) -> tuple[Array, Array, Array] | None:
-    """:func:`_polytope` for ``d >= 2`` with HiGHS. ``strict=False``: numerical trouble -> ``None``."""
-    from scipy.optimize import linprog
-
-    d = Cn.shape[1]
-    A_ub, b_ub = -Cn, c0 + slack
-    bounds = [(None, None)] * d
-
-    def lp(c: Array) -> Any:
-        res: Any = None
-        for opts in ({"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
-                     {"presolve": False}, {}):
-            res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs", options=opts)
-            if res.status in (0, 2, 3):
-                return res
-        if strict:
-            raise SolverError("highs", f"linprog status {res.status}: {res.message}",
-                              problem={"c": c, "A_ub": A_ub, "b_ub": b_ub}, result=res)
-        return None
-
-    res = lp(np.zeros(d))
-    if res is None or res.status != 0:
-        return None
-    pts = [res.x]
-    lo, hi = obj0.copy(), obj0.copy()
-    for j in range(obj0.shape[0]):
-        e = objd[j]
-        if float(np.max(np.abs(e), initial=0.0)) <= 1e-13:
-            continue
-        for sense in (1.0, -1.0):
-            r = lp(sense * e)
-            if r is None:
-                return None
-            if r.status == 0:
-                pts.append(r.x)
-                val = obj0[j] + float(e @ r.x)
-            elif r.status == 3:
-                val = -sense * np.inf
-            elif strict:  # infeasible after a feasible start
-                raise SolverError("highs", f"range LP infeasible after a feasible start: {r.message}", result=r)
-            else:
-                return None
-            if sense > 0:
-                lo[j] = val
-            else:
-                hi[j] = val
-    return lo, hi, np.mean(pts, axis=0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -415,7 +376,7 @@ class ForwardModel:
     Construction validates the state and solves, once, the linear system of every mode
     assignment for a symbolic command: velocity, forces and every equality and sign test of
     every assignment become rows of one matrix, linear in the (scaled) command. :meth:`predict`
-    is then one matrix product and one comparison, plus an interval or LP when forces are
+    is then one matrix product and one comparison, plus an interval or a small polytope when forces are
     indeterminate. :func:`predict` keeps the model of the last state it saw.
 
     Parameters
@@ -599,9 +560,35 @@ class ForwardModel:
         Raises
         ------
         InputError
-            ``v_c`` is not three finite numbers.
+            ``v_c`` is not three finite numbers, or the result is not representable in floating
+            point (a velocity or force beyond ``1.8e308``).
+
+        Notes
+        -----
+        The model is positively homogeneous: ``v_c -> c v_c`` (``c > 0``) scales every velocity
+        and force by ``c``. A command with ``max |v_c|`` outside ``[2^-500, 2^500]`` is scaled by
+        a power of two first and the results scaled back, both exact, so that ``|v_c|^2`` neither
+        overflows nor underflows: the result is that of the command ``v_c`` exactly when it is
+        representable.
         """
         v = _as_velocity(v_c)
+        vx, vy, vq = v.tolist()
+        m = max(abs(vx), abs(vy), abs(vq))
+        e = 0 if m == 0.0 or _PRESCALE_MIN <= m <= _PRESCALE_MAX else math.frexp(m)[1]
+        try:
+            if e or m * self.beta > _GUARD:  # an overflow is possible: detected and reported, not warned
+                with np.errstate(over="ignore", invalid="ignore"):
+                    pred = self._predict(np.ldexp(v, -e) if e else v)
+                    return _scaled(pred, e) if e else _checked(pred)
+            return _checked(self._predict(v))
+        except _Overflow as exc:
+            raise InputError(
+                f"the predicted {exc.args[0]} for v_c = {v.tolist()} is not representable: it exceeds the largest "
+                f"float 1.8e308 (|v_c|_inf = {m:.3g}, max diag(B) = {self.beta:.3g}); scale the command or the "
+                "damping down") from None
+
+    def _predict(self, v: Array) -> Prediction:
+        """:meth:`predict` for a command with ``max |v|`` in ``[2^-500, 2^500]`` (or zero)."""
         vx, vy, vq = v.tolist()
         s = math.sqrt(vx * vx + vy * vy + vq * vq)
         if s == 0.0:
@@ -860,12 +847,12 @@ class ForwardModel:
         Bl = self._Bl
         d = (v - v_o).tolist()
         r = reaction.tolist()
-        return math.sqrt(sum((Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] + r[i]) ** 2 for i in range(3)))
+        return math.hypot(*(Bl[i][0] * d[0] + Bl[i][1] * d[1] + Bl[i][2] * d[2] + r[i] for i in range(3)))
 
     def _solution_row(self, y: Array, s: float, v: Array) -> Solution:
         """A :class:`Solution` from a regular assignment's output row (unique forces)."""
         K, tol = self.K, self.tol
-        ph = y[:self.nphys] * (s * self.phys)
+        ph = (y[:self.nphys] * s) * self.phys  # in this order: s beta may overflow where the forces do not
         yl = y.tolist()
         Vl, lam = yl[:3], yl[3:3 + 2 * K]
         g0 = 3 + 2 * K + 3 + 2 * K
@@ -883,9 +870,9 @@ class ForwardModel:
                   s: float, v: Array) -> Solution:
         """A :class:`Solution` in physical units from scaled velocity and forces."""
         K, tol = self.K, self.tol
-        fs = self.beta * s
+        beta = self.beta
         v_o = V * s
-        ln, lt = lam[:K] * fs, lam[K:] * fs
+        ln, lt = (lam[:K] * s) * beta, (lam[K:] * s) * beta  # s beta may overflow where the forces do not
         reaction = self.N @ ln + self.F @ lt
         Vl, ll = V.tolist(), lam.tolist()
         tv = tol * max(1.0, abs(Vl[0]), abs(Vl[1]), abs(Vl[2]))
@@ -894,12 +881,83 @@ class ForwardModel:
         lam_n_range = lam_t_range = v_o_range = None
         if rng is not None:
             lo, hi = rng
-            lam_n_range = np.column_stack([lo[:K], hi[:K]]) * fs
-            lam_t_range = np.column_stack([lo[K:], hi[K:]]) * fs
+            if _largest_finite(lo, hi) * s * beta > _FLOAT_MAX:
+                raise _Overflow("range of the contact forces")
+            lam_n_range = (np.column_stack([lo[:K], hi[:K]]) * s) * beta
+            lam_t_range = (np.column_stack([lo[K:], hi[K:]]) * s) * beta
         if vrng is not None:
+            if _largest_finite(*vrng) * s > _FLOAT_MAX:
+                raise _Overflow("range of v_o")
             v_o_range = np.column_stack(vrng) * s
         return Solution(v_o, modes, ln, lt, reaction, rng is not None or vrng is not None, lam_n_range, lam_t_range,
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
+
+
+#: Commands with ``max |v_c|`` outside ``[_PRESCALE_MIN, _PRESCALE_MAX]`` are predicted scaled by
+#: a power of two (:meth:`ForwardModel.predict`): their squares would leave the normal floats.
+_PRESCALE_MIN, _PRESCALE_MAX = 2.0**-500, 2.0**500
+#: Below ``max |v_c| max(diag B) = _GUARD`` no velocity or force can overflow (in the scaled
+#: units of the mode systems every value is far below ``1e100``), so numpy's overflow warnings
+#: need not be silenced (:meth:`ForwardModel.predict`); the results are checked in any case.
+_GUARD = 1e200
+
+_POINT_FIELDS = ("v_o", "lam_n", "lam_t", "reaction", "normal_speed", "sliding_speed")
+_RANGE_FIELDS = ("lam_n_range", "lam_t_range", "v_o_range")
+_FIELD_NAMES = {"v_o": "velocity v_o", "lam_n": "normal force lam_n", "lam_t": "tangential force lam_t",
+                "reaction": "reaction", "normal_speed": "normal speed n'.v_o", "sliding_speed": "sliding speed v_f.v_o",
+                "lam_n_range": "range of lam_n", "lam_t_range": "range of lam_t", "v_o_range": "range of v_o"}
+
+
+class _Overflow(Exception):
+    """A velocity or force of a prediction is beyond the floats; ``args[0]`` says which."""
+
+
+_FLOAT_MAX = float(np.finfo(float).max)
+
+
+def _largest_finite(lo: Array, hi: Array) -> float:
+    """``max |x|`` over the finite entries of ``lo`` and ``hi`` (0 if none)."""
+    return max([abs(x) for x in lo.tolist() + hi.tolist() if -math.inf < x < math.inf], default=0.0)
+
+
+def _checked(pred: Prediction) -> Prediction:
+    """``pred``, after checking that every velocity and force is finite (else :class:`_Overflow`).
+
+    Infinite range ends are checked where they are formed (:meth:`ForwardModel._solution`). The
+    residual ``|B (v_c - v_o) + N lam_n + F lam_t|`` (``B`` positive definite, ``hypot``) is finite
+    only when ``v_o``, the forces and the reaction are; the speeds are checked one by one.
+    """
+    isfinite = math.isfinite
+    for sol in pred.solutions:
+        if not (isfinite(sol.residual) and all(map(isfinite, sol.normal_speed.tolist()))
+                and all(map(isfinite, sol.sliding_speed.tolist()))):
+            bad = [f for f in _POINT_FIELDS if not np.isfinite(getattr(sol, f)).all()]
+            raise _Overflow(_FIELD_NAMES[bad[0]] if bad else "balance residual")
+    return pred
+
+
+def _scaled(pred: Prediction, e: int) -> Prediction:
+    """``pred`` with every velocity and force times ``2^e`` (exact); :class:`_Overflow` if one is not finite.
+
+    A range end may be infinite (an unbounded family) only where it is infinite in ``pred``.
+    """
+    out = []
+    for sol in pred.solutions:
+        vals: dict[str, Any] = {}
+        for name in _POINT_FIELDS + _RANGE_FIELDS:
+            a = getattr(sol, name)
+            if a is None:
+                vals[name] = None
+                continue
+            b = np.ldexp(a, e)
+            if not np.array_equal(np.isfinite(b), np.isfinite(a) if name in _RANGE_FIELDS else np.ones(a.shape, bool)):
+                raise _Overflow(_FIELD_NAMES[name])
+            vals[name] = b
+        res = float(np.ldexp(sol.residual, e))
+        if not math.isfinite(res):
+            raise _Overflow("balance residual")
+        out.append(replace(sol, residual=res, **vals))
+    return Prediction(pred.status, tuple(out))
 
 
 def _same_family(a: Solution, b: Solution) -> bool:

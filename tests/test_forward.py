@@ -24,6 +24,8 @@ from synth.polygon import Polygon
 from synth.problem import Pose
 from synth.state import ContactState, contact_state
 
+from .test_polytope import boxed_ranges
+
 Array = NDArray[np.float64]
 ROOT = Path(__file__).resolve().parent.parent
 BOX_FILE = ROOT / "problems" / "box-on-table.toml"
@@ -223,6 +225,60 @@ def test_every_solution_satisfies_balance_and_coulomb_in_physical_space(K: int) 
     assert n_sol > 0
 
 
+def jammed_four_contact_state() -> tuple[ContactState, Array]:
+    """The four-contact state and command on which HiGHS returned "model_status is Unknown" (issue 11).
+
+    Drawn by ``random_state`` in ``test_every_solution_satisfies_balance_and_coulomb_in_physical_space[4]``
+    (trial 15), its values copied exactly.
+    """
+    rho = 0.853465919115318
+    rows = [([0.9342397303452896, 0.3566456592254566], [-2.037360340629003, 0.8786734232853274],
+             [1.3647634575401606, -1.433912190945806], 1.1117283590043625),
+            ([-0.987194860370556, 0.1595189883931009], [-1.0039844027676974, -0.726712336342925],
+             [0.331387519678855, 0.17147356868244645], 1.0574896670823577),
+            ([-0.3789853326224812, -0.9254026786523947], [1.1023026180536808, -0.9855639652628112],
+             [-1.7748995011425233, 0.4303251976023326], 0.20448901349537973),
+            ([-0.669903532888531, 0.742448150798064], [1.3815797812183241, 1.176552042059508],
+             [-2.0541766643071666, -1.7317908097199866], 0.676606196550523)]
+    cs = tuple(ContactGeometry("B", np.array(n), math.atan2(n[1], n[0]), 0.0, 0.0, np.array(c), np.array(r), 0.5,
+                               1.0, rho, mu) for n, c, r, mu in rows)
+    B = np.array([[0.5553087600797681, -0.15989836205866087, -0.1410446158595606],
+                  [-0.15989836205866087, 1.1368909340956308, 0.8018317860883966],
+                  [-0.1410446158595606, 0.8018317860883966, 5.387948013523835]])
+    state = ContactState(cs, B, Pose(-0.6725968830888425, -0.5552387676604785, 0.3748994839392905), rho)
+    return state, np.array([-3.305310447835968, -38.51353069169074, -90.16794876645169])
+
+
+def test_the_four_contact_state_highs_failed_on_has_a_free_motion_and_a_jam() -> None:
+    """The issue-11 instance: a three-contact lift-off and a jam whose forces equal a brute-force enumeration."""
+    state, v_c = jammed_four_contact_state()
+    pred = predict(state, v_c, method="reference")
+    assert pred.status == "ambiguous" and len(pred.solutions) == 2
+    for sol in pred.solutions:
+        check_physical(state, v_c, sol)
+    free, jam = pred.solutions
+    assert free.modes == ("separate", "separate", "separate", "stick") and not free.indeterminate
+    assert jam.indeterminate and jam.velocity_unique and np.allclose(jam.v_o, 0.0, atol=1e-9)
+    # v_o = 0: every force lam = (lam_n, lam_t) with G lam = -B v_c in the four cones, by the
+    # brute-force boxed enumeration over an independent parametrization lam = lam_p + Z y.
+    G = np.hstack([state.N, state.F])
+    lam_p = np.linalg.lstsq(G, -state.damping @ v_c, rcond=None)[0]
+    Z = np.linalg.svd(G)[2][3:].T  # (8, 5) null space of G
+    cone = np.zeros((12, 8))
+    for k, mu in enumerate(state.mu):
+        cone[3 * k, k] = 1.0  # lam_n >= 0
+        cone[3 * k + 1, k], cone[3 * k + 1, 4 + k] = mu, -1.0  # mu lam_n - lam_t >= 0
+        cone[3 * k + 2, k], cone[3 * k + 2, 4 + k] = mu, 1.0  # mu lam_n + lam_t >= 0
+    ref = boxed_ranges(cone @ lam_p, cone @ Z, lam_p, Z)
+    assert ref is not None and jam.lam_n_range is not None and jam.lam_t_range is not None
+    lo, hi = np.concatenate([jam.lam_n_range[:, 0], jam.lam_t_range[:, 0]]), np.concatenate(
+        [jam.lam_n_range[:, 1], jam.lam_t_range[:, 1]])
+    assert np.array_equal(np.isinf(lo), np.isinf(ref[0])) and np.array_equal(np.isinf(hi), np.isinf(ref[1]))
+    fin = np.isfinite(ref[0])
+    np.testing.assert_allclose(lo[fin], ref[0][fin], rtol=1e-7, atol=1e-7 * float(np.max(np.abs(lam_p))))
+
+
+@pytest.mark.slow
 def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts() -> None:
     """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (1-2 contacts)."""
     rng = np.random.default_rng(7)
@@ -236,6 +292,7 @@ def test_solution_set_matches_lcp_on_random_problems_with_one_and_two_contacts()
     assert statuses.get("ambiguous", 0) >= 3, statuses  # the sample covers ambiguity
 
 
+@pytest.mark.slow
 def test_solution_set_matches_lcp_on_random_problems_with_three_contacts() -> None:
     """The velocities (and forces) of predict equal the Stewart-Trinkle LCP enumeration (3 contacts)."""
     rng = np.random.default_rng(11)
@@ -601,3 +658,95 @@ def test_cli_predict_table_and_bad_velocity() -> None:
         r = run_cli("predict", "problems/box-on-table.toml", "--velocity", bad)
         assert r.returncode == 2
         assert "--velocity" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_predict_prints_a_huge_command_exactly_scaled() -> None:
+    """`--velocity=1e308,-1e308,0` prints 1e308 times the motion of (1, -1, 0), not NaN shown as 0 (issue 10)."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1e308,-1e308,0", "--json")
+    assert r.returncode == 0, r.stderr
+    (sol,) = json.loads(r.stdout)["solutions"]
+    ref = predict(box_state(), [1.0, -1.0, 0.0]).unique()
+    assert sol["modes"] == list(ref.modes) == ["slide+", "slide+"]
+    for key in ("v_o", "lam_n", "lam_t", "reaction"):
+        np.testing.assert_allclose(sol[key], 1e308 * getattr(ref, key), rtol=1e-12, atol=1e-12 * 1e308)
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1e308,-1e308,0")
+    assert r.returncode == 0 and "v_o = (7e+307, 0, 0)" in r.stdout and "nan" not in r.stdout, r.stdout
+
+
+def test_cli_predict_of_a_motion_beyond_the_floats_is_a_one_line_error() -> None:
+    """A command whose motion overflows (sliding speed 3.4e308) exits 1 with one line naming it, no traceback."""
+    r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1.7e308,0,1.7e308")
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert r.stdout == "" and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "not representable" in r.stderr and "1.7e+308" in r.stderr
+
+
+@pytest.mark.parametrize("method", ["auto", "reference"])
+def test_an_overflowing_motion_is_an_input_error_never_nan(method: str) -> None:
+    """Velocities or forces beyond 1.8e308 (huge command or damping) raise InputError; nothing is NaN."""
+    with pytest.raises(InputError, match="not representable"):
+        predict(box_state(), [1.7e308, 0.0, 1.7e308], method=method)
+    with pytest.raises(InputError, match="force.*not representable"):  # B = 1e300: forces of 1e310
+        predict(box_state(damping=1e300), [0.0, -1e10, 0.0], method=method)
+    sol = predict(box_state(damping=1e300), [0.0, -1e-10, 0.0], method=method).unique()  # forces of 1e290
+    np.testing.assert_allclose(sol.lam_n.sum(), 1e290, rtol=1e-12)
+    sol = predict(box_state(damping=1e300), [0.0, 1e10, 0.0], method=method).unique()  # lifts off: no force
+    assert sol.modes == ("separate", "separate") and np.all(sol.lam_n == 0) and np.all(np.isfinite(sol.v_o))
+
+
+SCALE_STATES = [("box", box_state()), ("lever", lever_state(0.5)), ("wedge", wedge_state(0.6))] + [
+    (f"random-{K}-{i}", random_state(np.random.default_rng(40 + 10 * K + i), K)) for K in (1, 2, 3) for i in range(3)]
+
+
+def _values(sol: Solution) -> Array:
+    """Every velocity and force of ``sol`` (finite range ends only), as one vector."""
+    parts = [sol.v_o, sol.lam_n, sol.lam_t, sol.reaction, sol.normal_speed, sol.sliding_speed]
+    parts += [r.ravel() for r in (sol.lam_n_range, sol.lam_t_range, sol.v_o_range) if r is not None]
+    return np.concatenate(parts)
+
+
+@pytest.mark.parametrize("method", ["auto", "reference"])
+@pytest.mark.parametrize(("name", "state"), SCALE_STATES, ids=[n for n, _ in SCALE_STATES])
+def test_scaling_the_command_scales_every_velocity_and_force(name: str, state: ContactState, method: str) -> None:
+    """v_c -> c v_c (c = 1e-300 ... 1e300, and powers of two) scales the motion by c while representable."""
+    rng = np.random.default_rng(len(name))
+    for _ in range(4):
+        v = rng.normal(size=3)
+        base = predict(state, v, method=method)
+        vals = [_values(s) for s in base.solutions]
+        top = max(float(np.max(np.abs(x[np.isfinite(x)]), initial=0.0)) for x in vals)
+        for c, exact in [(10.0**k, False) for k in range(-300, 301, 25)] + [(2.0**k, True) for k in (-990, -600, 600,
+                                                                                                     1000)]:
+            if top * c > 1e307 * 4:  # beyond the floats (the exact limit is tested above)
+                with pytest.raises(InputError, match="not representable"):
+                    predict(state, c * v, method=method)
+                continue
+            pred = predict(state, c * v, method=method)
+            assert pred.status == base.status and len(pred.solutions) == len(base.solutions), (c, pred.status)
+            for s0, s1, x0 in zip(base.solutions, pred.solutions, vals, strict=True):
+                assert s1.modes == s0.modes and s1.indeterminate == s0.indeterminate
+                x1 = _values(s1)
+                assert np.array_equal(np.isinf(x1), np.isinf(x0))
+                fin = np.isfinite(x0)
+                if exact and method == "reference":  # a power of two changes no rounding
+                    assert np.array_equal(x1[fin], c * x0[fin]), c
+                else:
+                    np.testing.assert_allclose(x1[fin], c * x0[fin], rtol=1e-12, atol=1e-12 * c * max(top, 1.0))
+
+
+def test_cli_predict_table_names_non_finite_numbers(monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """The predict table prints nan / inf / -inf for non-finite values (never 0), and tiny values at their scale."""
+    import synth.cli as cli
+    import synth.forward as fwd
+
+    nan, inf = math.nan, math.inf
+    z = np.zeros(2)
+    odd = Solution(np.array([nan, inf, -inf]), ("stick", "stick"), np.array([nan, 1.0]), z, z.copy(), True,
+                   np.array([[0.0, inf], [1.0, 1.0]]), np.array([[-inf, inf], [0.0, 0.0]]), None, z.copy(), z.copy())
+    monkeypatch.setattr(fwd, "predict", lambda state, v: Prediction("unique", (odd,)))
+    assert cli.main(["predict", str(BOX_FILE), "--velocity=1e-20,-1e-20,0"]) == 0
+    out = capsys.readouterr().out
+    assert "v_o = (nan, inf, -inf)" in out and "v_c = (1e-20, -1e-20, 0)" in out
+    assert "lam_n in [0, inf], lam_t in [-inf, inf]" in out
+    assert out.splitlines()[4].split()[-4] == "nan"  # lam_n of contact 0
