@@ -60,6 +60,7 @@ def test_command_nominal_and_solver_flags():
     assert not np.allclose(robust["v_c"], cf["v_c"], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_margins_side_by_side():
     """`synth margins --json` compares the closed-form, tracking-QP and max-margin commands, each with the
     guaranteed margins and the certified scale."""
@@ -96,6 +97,7 @@ def test_missing_file_is_reported_without_traceback():
 WEDGE = str(ROOT / "problems" / "peg-in-hole-wedging-mu1.toml")
 
 
+@pytest.mark.slow
 def test_exit_status_says_whether_the_outcome_is_guaranteed():
     """Exit 0 only when the predicted outcome is unique and in the desired modes; 3 when a command was computed
     but its outcome is not guaranteed (issue 10, finding 5: `synth command` used to exit 0 with unique: false)."""
@@ -122,6 +124,7 @@ def test_help_documents_the_exit_statuses():
         assert f"\n  {code}  " in out
 
 
+@pytest.mark.slow
 def test_command_json_carries_the_margins_object_of_synth_margins():
     """`synth command --json` has the same margins object (same keys, same values) as `synth margins --json`."""
     c = json.loads(run("command", CHAMFER, "--json").stdout)
