@@ -10,14 +10,24 @@ and plots. Description: ``docs/sweep.md``.
 Reproducibility: sample ``i`` gets the ``i``-th child of ``numpy.random.SeedSequence(seed)`` and
 scale ``scales[i % len(scales)]``, so the results do not depend on where or in which order the
 samples run (in process, a local process pool, or a Dask cluster).
+
+Records and interruption: with ``records=PATH`` every finished sample is appended to a JSON-lines
+file as it finishes (:class:`SampleRecords`, flushed and fsynced; a header line carries the run's
+parameters), ``resume=True`` continues from such a file, and a Ctrl-C stops the run within a
+couple of seconds with :class:`synth.pool.Interrupted` carrying the partial :class:`SweepResult`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
+import io
 import json
 import math
 import os
+import pickle
+import time
 import tomllib
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -27,8 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ProblemFileError
+from .errors import InputError, ProblemFileError, SynthError
+from .outputs import OutputDir, atomic_write
 from .plant import default_start_error, draw_plant
+from .pool import Interrupted, deferred_sigint, process_pool
 from .problem import Problem
 from .progress import Progress
 from .simulation import SimulationResult, _key, simulate_safely
@@ -42,6 +54,13 @@ METHODS = ("closed-form", "qp")
 #: C-face and settles near, not exactly at, the plant's nearest configuration.
 GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
+#: Seconds to wait for a Dask scheduler to answer before giving up.
+DASK_CONNECT_TIMEOUT = 5.0
+#: Name of the per-sample records file in a sweep's output directory.
+RECORDS = "samples.jsonl"
+#: Records are fsynced at most this often [s] (each is written to the file at once; fsync protects against an OS
+#: crash, and costs up to tens of ms on some file systems).
+FSYNC_INTERVAL = 1.0
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -182,7 +201,11 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 @dataclass
 class SweepResult:
-    """Rows (one per sample and method, in sample order) and the sweep's settings."""
+    """Rows (one per sample and method, in sample order) and the sweep's settings.
+
+    ``samples`` is the number of samples asked for; an interrupted sweep has rows for fewer
+    (``samples_done``, ``partial``).
+    """
 
     source: Problem | Task
     rows: list[dict[str, Any]]
@@ -192,6 +215,22 @@ class SweepResult:
     start_error: tuple[float, float, float]
     methods: tuple[str, ...]
     meta: dict[str, Any] = field(default_factory=dict)
+    #: Samples taken from the records of an earlier run (``resume=True``) rather than run now.
+    resumed: int = 0
+
+    @property
+    def samples_done(self) -> int:
+        """Number of samples with rows."""
+        return len({r["sample"] for r in self.rows})
+
+    @property
+    def partial(self) -> bool:
+        """Whether fewer samples finished than were asked for (an interrupted sweep)."""
+        return self.samples_done < self.samples
+
+    def partial_note(self) -> str:
+        """``"partial: k of N samples"`` for a partial sweep, ``""`` otherwise."""
+        return f"partial: {self.samples_done} of {self.samples} samples" if self.partial else ""
 
     def by_method(self, method: str, scale: float | None = None) -> list[dict[str, Any]]:
         """The rows of ``method`` (at ``scale`` when given)."""
@@ -204,7 +243,8 @@ class SweepResult:
         u = base.uncertainty
         out: dict[str, Any] = {
             "source": base.path, "name": base.name, "kind": "task" if isinstance(self.source, Task) else "problem",
-            "samples": self.samples, "seed": self.seed, "scales": list(self.scales),
+            "samples": self.samples, "samples_done": self.samples_done, "partial": self.partial,
+            "seed": self.seed, "scales": list(self.scales),
             "start_error": list(self.start_error),
             "uncertainty": None if u is None else {"mu": None if u.mu is None else list(u.mu),
                                                    "normal_angle": u.normal_angle, "position": u.position},
@@ -230,28 +270,44 @@ class SweepResult:
                     cols.append(k)
         return cols
 
-    def write_csv(self, path: str | Path) -> None:
-        """One row per sample and method, every sampled parameter and outcome (floats as ``repr``)."""
+    def csv_text(self) -> str:
+        """The CSV (see :meth:`write_csv`) as a string."""
         cols = self.columns()
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            for r in self.rows:
-                w.writerow([_fmt(r.get(c, "")) for c in cols])
+        fh = io.StringIO(newline="")
+        if self.partial:
+            fh.write(f"# {self.partial_note()} (an interrupted sweep; --resume continues it)\r\n")
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in self.rows:
+            w.writerow([_fmt(r.get(c, "")) for c in cols])
+        return fh.getvalue()
 
-    def write(self, out: str | Path) -> dict[str, str]:
+    def write_csv(self, path: str | Path) -> None:
+        """One row per sample and method, every sampled parameter and outcome (floats as ``repr``),
+        written atomically; a partial sweep's file starts with a ``# partial: k of N samples`` line."""
+        atomic_write(path, self.csv_text())
+
+    def write(self, out: str | Path | OutputDir) -> dict[str, str]:
         """Write ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png`` and ``margins.png``
-        into directory ``out``; returns their paths."""
-        d = Path(out)
-        d.mkdir(parents=True, exist_ok=True)
-        files = {"csv": str(d / "samples.csv"), "summary": str(d / "summary.json"),
-                 "success_plot": str(d / "success_vs_uncertainty.png"), "margins_plot": str(d / "margins.png")}
-        self.write_csv(files["csv"])
-        plot_success(self, files["success_plot"])
-        plot_margins(self, files["margins_plot"])
+        into directory ``out`` (each atomically); returns their paths.
+
+        ``out`` is a path or a :class:`synth.outputs.OutputDir` (a path: the previous sweep's files
+        there are removed first, apart from its records ``samples.jsonl``).
+        """
+        d = out if isinstance(out, OutputDir) else OutputDir(out, "sweep", keep=(RECORDS,))
+        names = {"csv": "samples.csv", "summary": "summary.json", "success_plot": "success_vs_uncertainty.png",
+                 "margins_plot": "margins.png"}
+        files = {k: str(d.root / v) for k, v in names.items()}
+        if RECORDS in d.files:
+            files = {"records": str(d.root / RECORDS), **files}
+        d.write_text(names["csv"], self.csv_text())
+        with d.atomic(names["success_plot"]) as tmp:
+            plot_success(self, tmp)
+        with d.atomic(names["margins_plot"]) as tmp:
+            plot_margins(self, tmp)
         s = self.summary()
         s["files"] = files
-        Path(files["summary"]).write_text(json.dumps(s, indent=2, default=float) + "\n")
+        d.write_text(names["summary"], json.dumps(s, indent=2, default=float) + "\n")
         return files
 
 
@@ -270,10 +326,146 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
             for i in range(samples)]
 
 
+def source_digest(source: Problem | Task) -> str:
+    """SHA-256 of the file ``source`` was loaded from (of its pickle when it has no file)."""
+    base = source.base if isinstance(source, Task) else source
+    f = Path(base.path)
+    try:
+        if f.is_file():
+            return hashlib.sha256(f.read_bytes()).hexdigest()
+    except OSError:
+        pass
+    return "pickle:" + hashlib.sha256(pickle.dumps(source)).hexdigest()
+
+
+def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int, samples: int,
+                 scales: Sequence[float]) -> dict[str, Any]:
+    """The header record of a sweep: everything its rows depend on."""
+    from . import __version__
+
+    base = source.base if isinstance(source, Task) else source
+    s0 = specs[0]
+    return {"record": "header", "format": 1, "synth": __version__, "source": base.path,
+            "source_sha256": source_digest(source), "kind": "task" if isinstance(source, Task) else "problem",
+            "seed": int(seed), "samples": int(samples), "scales": [float(x) for x in scales],
+            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt}
+
+
+#: Header fields that must agree for a sweep to be resumed, and how to name them in a message.
+RESUME_FIELDS = {"source_sha256": "file content (SHA-256)", "kind": "kind", "seed": "seed", "samples": "samples",
+                 "scales": "scales", "start_error": "start error", "methods": "methods", "dt": "dt",
+                 "synth": "synth version"}
+
+
+def _plain(x: Any) -> Any:
+    """Python numbers for numpy scalars (for JSON)."""
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    raise TypeError(f"not JSON serializable: {type(x).__name__}")
+
+
+class SampleRecords:
+    """The append-only records of a sweep: a JSON-lines file, one header line (:func:`sweep_header`)
+    then one line ``{"record": "sample", "sample": i, "rows": [...]}`` per finished sample, in the
+    order they finished; each line is written with one ``write`` call as its sample finishes (a
+    kill or crash of the process loses nothing) and fsynced within :data:`FSYNC_INTERVAL` s (an OS
+    crash or power loss can lose that last second).
+
+    Open with :meth:`create` (a new file, written atomically with its header) or :meth:`resume`
+    (an existing file whose header must match; a torn last line, left by a crash while writing,
+    is cut off). ``done`` maps a sample's index to its rows.
+    """
+
+    def __init__(self, path: Path, fd: int, done: dict[int, list[dict[str, Any]]]) -> None:
+        self.path = path
+        self._fd = fd
+        self.done = done
+        self._synced = time.monotonic()
+
+    @classmethod
+    def create(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
+        """Start a new records file with ``header`` (replacing any file there)."""
+        p = Path(path)
+        atomic_write(p, json.dumps(header, allow_nan=True) + "\n")
+        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), {})
+
+    @classmethod
+    def resume(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
+        """Open existing records to continue them; :class:`synth.errors.InputError` when there are none,
+        they are not a sweep's records, or their header differs from ``header``."""
+        p = Path(path)
+        try:
+            raw = p.read_bytes()
+        except FileNotFoundError:
+            raise InputError(f"--resume: no records {p} to resume from (they are written by a sweep with "
+                             f"--out {p.parent}); run without --resume to start") from None
+        except OSError as exc:
+            raise InputError(f"--resume: cannot read {p} ({exc.strerror or exc})") from None
+        good = raw.rfind(b"\n") + 1           # a last line without its newline was cut by a crash
+        lines = raw[:good].split(b"\n")[:-1]
+        if not lines:
+            raise InputError(f"--resume: {p} is empty; run without --resume to start")
+        try:
+            head = json.loads(lines[0])
+        except ValueError:
+            head = None
+        if not isinstance(head, dict) or head.get("record") != "header":
+            raise InputError(f"--resume: {p} does not start with a sweep's header record")
+        diff = [f"{label} {head.get(k)!r} there, {header[k]!r} here" for k, label in RESUME_FIELDS.items()
+                if head.get(k) != header[k]]
+        if diff:
+            raise InputError(f"--resume: {p} holds another sweep: " + "; ".join(diff) + ". Resume with the same "
+                             "FILE and options, or run without --resume to start over")
+        done: dict[int, list[dict[str, Any]]] = {}
+        n = int(header["samples"])
+        for k, line in enumerate(lines[1:], 2):
+            try:
+                rec = json.loads(line)
+                i, rows = rec["sample"], rec["rows"]
+                ok = rec.get("record") == "sample" and isinstance(i, int) and 0 <= i < n and isinstance(rows, list)
+            except (ValueError, KeyError, TypeError):
+                ok = False
+            if not ok:
+                raise InputError(f"--resume: {p} line {k} is not a sample record; the file is damaged")
+            done.setdefault(i, rows)
+        if good < len(raw):
+            with open(p, "rb+") as fh:
+                fh.truncate(good)
+        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), done)
+
+    def append(self, index: int, rows: list[dict[str, Any]]) -> None:
+        """Record sample ``index`` (once; a repeat is ignored): one line, written and fsynced."""
+        if index in self.done:
+            return
+        line = json.dumps({"record": "sample", "sample": index, "rows": rows}, default=_plain, allow_nan=True)
+        data = (line + "\n").encode("utf-8")
+        with deferred_sigint():
+            n = os.write(self._fd, data)
+            while n < len(data):                 # regular files take it all at once; be safe anyway
+                n += os.write(self._fd, data[n:])
+            self.done[index] = rows
+        if time.monotonic() - self._synced >= FSYNC_INTERVAL:
+            os.fsync(self._fd)
+            self._synced = time.monotonic()
+
+    def close(self) -> None:
+        """Flush to disk and close."""
+        if self._fd >= 0:
+            try:
+                os.fsync(self._fd)
+            finally:
+                os.close(self._fd)
+                self._fd = -1
+
+
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
           scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
           start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
-          progress: bool = False) -> SweepResult:
+          progress: bool = False, records: str | Path | None = None, resume: bool = False) -> SweepResult:
     """Run a Monte Carlo sweep of ``source`` (a problem or a task).
 
     Parameters
@@ -299,62 +491,106 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         Control period passed to the simulator (default: the simulator's).
     progress : bool
         Progress bar on stderr.
+    records : path, optional
+        Append every finished sample to this JSON-lines file as it finishes (:class:`SampleRecords`).
+    resume : bool
+        Continue from ``records`` (same parameters, else :class:`synth.errors.InputError`): only the
+        samples not recorded there run, and the result is the one of an uninterrupted run.
+
+    Raises
+    ------
+    synth.pool.Interrupted
+        On Ctrl-C (a :class:`KeyboardInterrupt`): the workers are stopped and ``.result`` is the
+        partial :class:`SweepResult` of the samples that finished (all of them in ``records``).
+    SynthError
+        The Dask scheduler cannot be reached, or is lost mid-run (the finished samples stay in
+        ``records``).
     """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; valid: {', '.join(METHODS)}")
+    if resume and records is None:
+        raise ValueError("resume=True needs records (the file to resume from)")
     specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
+    scales_t = tuple(float(s) for s in scales)
+    log: SampleRecords | None = None
+    if records is not None:
+        header = sweep_header(source, specs, seed, samples, scales_t)
+        log = SampleRecords.resume(records, header) if resume else SampleRecords.create(records, header)
+    results: dict[int, list[dict[str, Any]]] = {} if log is None else log.done
+    resumed = len(results)
+    todo = [s for s in specs if s.index not in results]
+    k = (os.cpu_count() or 1) if workers is None else workers
+    where = f"dask {scheduler}" if scheduler is not None else f"local, {k} worker{'s' if k != 1 else ''}"
     label = f"sweep {source.name}"
-    results: list[list[dict[str, Any]] | None] = [None] * samples
-    with Progress(samples, label, enabled=progress) as bar:
-        done = 0
+    interrupted = False
+    try:
+        with Progress(samples, label, enabled=progress) as bar:
+            def record(i: int, rows: list[dict[str, Any]]) -> None:
+                if log is not None:
+                    log.append(i, rows)
+                else:
+                    results.setdefault(i, rows)
+                bar.update(len(results))
 
-        def record(i: int, rows: list[dict[str, Any]]) -> None:
-            nonlocal done
-            results[i] = rows
-            done += 1
-            bar.update(done)
-
-        if scheduler is not None:
-            _run_dask(specs, scheduler, record)
-            where = f"dask {scheduler}"
-        else:
-            k = (os.cpu_count() or 1) if workers is None else workers
-            if k <= 1:
-                for s in specs:
+            if not todo:
+                pass
+            elif scheduler is not None:
+                _run_dask(todo, scheduler, record)
+            elif k <= 1:
+                for s in todo:
                     record(s.index, run_sample(s))
             else:
-                _run_pool(specs, k, record)
-            where = f"local, {k} worker{'s' if k != 1 else ''}"
-    rows = [r for rs in results if rs is not None for r in rs]
-    se = specs[0].start_error
-    return SweepResult(source, rows, seed, samples, tuple(float(s) for s in scales), se, tuple(methods),
-                       {"executor": where})
+                _run_pool(todo, k, record)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if log is not None:
+            log.close()
+    rows = [r for i in sorted(results) for r in results[i]]
+    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, tuple(methods), {"executor": where},
+                      resumed)
+    if interrupted:
+        raise Interrupted(res, len(results), samples)
+    return res
 
 
 def _run_pool(specs: list[SampleSpec], workers: int, record: Callable[[int, list[dict[str, Any]]], None]) -> None:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(run_sample, s): s.index for s in specs}
-        for f in as_completed(futs):
-            record(futs[f], f.result())
+    with process_pool(workers) as pool:
+        for spec, fut in pool.imap_unordered(run_sample, specs):
+            record(spec.index, fut.result())
 
 
 def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list[dict[str, Any]]], None]) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - depends on the installation
-        from .errors import SynthError
-
         raise SynthError("--scheduler needs dask.distributed: pip install 'synth[dask]'") from exc
-    with Client(address) as client:
+    from concurrent.futures import CancelledError
+
+    try:
+        client = Client(address, timeout=DASK_CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise SynthError(f"cannot reach the Dask scheduler at {address} within {DASK_CONNECT_TIMEOUT:g} s: "
+                         f"{exc}") from None
+    with client:
         futs = client.map(run_sample, specs, pure=False)
         index = {f.key: s.index for f, s in zip(futs, specs, strict=True)}
-        for f in as_completed(futs):
-            record(index[f.key], f.result())
+        try:
+            for f in as_completed(futs):
+                try:
+                    rows = f.result()
+                except (CancelledError, OSError) as exc:    # cancelled when the connection is lost, or comm errors
+                    raise SynthError(f"lost the Dask scheduler at {address} mid-run ({type(exc).__name__}: "
+                                     f"{exc}); the samples that finished are kept in the records (--resume "
+                                     "continues)") from None
+                record(index[f.key], rows)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                client.cancel(futs)
+            raise
 
 
 def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
@@ -380,7 +616,7 @@ def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
     ax.set_ylim(-0.03, 1.03)
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title(f"{res.source.name}: {res.samples} samples", fontsize=9)
+    ax.set_title(f"{res.source.name}: {res.partial_note() or f'{res.samples} samples'}", fontsize=9)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
@@ -403,7 +639,10 @@ def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
     for ax, (_, label) in zip(axes, keys, strict=True):
         ax.set_xlabel(label, fontsize=8)
         ax.set_ylabel("samples")
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:       # nothing to label when no sample finished
+            ax.legend(fontsize=8)
+    if res.partial:
+        fig.suptitle(f"{res.source.name}: {res.partial_note()}", fontsize=9)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
@@ -414,6 +653,8 @@ def summary_text(summary: dict[str, Any]) -> str:
     """A short table of the success rates."""
     lines = [f"{summary['source']}: {summary['samples']} samples, seed {summary['seed']}, "
              f"start error {summary['start_error']} ({summary.get('executor', '')})"]
+    if summary.get("partial"):
+        lines.append(f"  partial: {summary['samples_done']} of {summary['samples']} samples (interrupted)")
     head = f"  {'method':<12} {'scale':>6} {'n':>5} {'success':>8} {'rate':>7}  {'Wilson 95%':<16} reasons"
     lines.append(head)
     for m, d in summary["methods"].items():

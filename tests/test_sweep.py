@@ -15,9 +15,23 @@ import numpy as np
 import pytest
 
 from synth import contact_geometry, detect_contacts, load_problem, make_problem
+from synth.errors import InputError
 from synth.plant import Perturbation, default_start_error, draw_plant, plant_problem, start_defect
+from synth.pool import Interrupted
 from synth.simulation import penetration_depth
-from synth.sweep import SweepResult, load_source, sweep, wilson_interval
+from synth.sweep import (
+    SampleRecords,
+    SweepResult,
+    load_source,
+    plot_margins,
+    plot_success,
+    run_sample,
+    sample_specs,
+    summary_text,
+    sweep,
+    sweep_header,
+    wilson_interval,
+)
 from synth.task import Task, load_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -181,3 +195,144 @@ def test_sweep_cli_writes_csv_summary_and_plots(tmp_path):
         assert col in rows[0]
     assert json.loads(Path(doc["files"]["summary"]).read_text())["methods"] == doc["methods"]
     assert isinstance(load_source(PEG_TASK), Task)
+
+
+# --------------------------------------------------------------------------------------------
+# Records, resume and interruption (the CLI side is in test_interrupt.py)
+# --------------------------------------------------------------------------------------------
+
+
+def _box_file():
+    return load_source(ROOT / "problems" / "box-on-table.toml")
+
+
+def test_records_resumed_in_any_order_give_the_uninterrupted_sweep(tmp_path):
+    """Samples 4, 1, 3 recorded out of order (1 twice), then resume=True: the rows, CSV and summary of an
+    uninterrupted in-process sweep; only samples 0 and 2 run again."""
+    src = _box_file()
+    kw = dict(seed=7, scales=(0.5, 2.0), methods=("closed-form",))
+    ref = sweep(src, 5, workers=1, **kw)
+    specs = sample_specs(src, 5, **kw)
+    rec = tmp_path / "samples.jsonl"
+    log = SampleRecords.create(rec, sweep_header(src, specs, 7, 5, (0.5, 2.0)))
+    for i in (4, 1, 3, 1):
+        log.append(i, run_sample(specs[i]))
+    log.close()
+    assert [json.loads(ln).get("sample") for ln in rec.read_text().splitlines()] == [None, 4, 1, 3]
+    res = sweep(src, 5, workers=1, records=rec, resume=True, **kw)
+    assert res.resumed == 3 and not res.partial
+    assert res.csv_text() == ref.csv_text()
+    assert res.summary() == ref.summary()
+    assert sorted(json.loads(ln)["sample"] for ln in rec.read_text().splitlines()[1:]) == [0, 1, 2, 3, 4]
+
+
+def test_a_torn_last_record_is_cut_off_and_its_sample_run_again(tmp_path):
+    """A crash while a line was written leaves half a line: resume drops it and reruns that sample."""
+    src = _box_file()
+    kw = dict(seed=2, scales=(1.0,), methods=("closed-form",))
+    rec = tmp_path / "samples.jsonl"
+    ref = sweep(src, 3, workers=1, records=rec, **kw)
+    lines = rec.read_bytes().splitlines(keepends=True)
+    rec.write_bytes(b"".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])
+    res = sweep(src, 3, workers=1, records=rec, resume=True, **kw)
+    assert res.resumed == 2 and res.csv_text() == ref.csv_text()
+    assert all(json.loads(ln) for ln in rec.read_text().splitlines())
+
+
+def test_resume_refuses_records_of_another_sweep(tmp_path):
+    """Another seed, scale list or method list: InputError naming each difference; no records: InputError."""
+    src = _box_file()
+    rec = tmp_path / "samples.jsonl"
+    sweep(src, 2, workers=1, seed=1, scales=(1.0,), methods=("closed-form",), records=rec)
+    with pytest.raises(InputError, match=r"seed 1 there, 2 here; scales \[1.0\] there, \[1.0, 2.0\] here"):
+        sweep(src, 2, workers=1, seed=2, scales=(1.0, 2.0), methods=("closed-form",), records=rec, resume=True)
+    with pytest.raises(InputError, match=r"methods \['closed-form'\] there, \['qp'\] here"):
+        sweep(src, 2, workers=1, seed=1, scales=(1.0,), methods=("qp",), records=rec, resume=True)
+    with pytest.raises(InputError, match="no records"):
+        sweep(src, 2, workers=1, records=tmp_path / "none.jsonl", resume=True)
+
+
+def test_an_interrupted_sweep_raises_with_its_partial_result(tmp_path, monkeypatch):
+    """A KeyboardInterrupt in sample 2 (of 5, in process): Interrupted carries samples 0 and 1, recorded, and the
+    summary, CSV and plot titles say partial: 2 of 5 samples."""
+    import synth.sweep as sw
+
+    src = _box_file()
+    real = sw.run_sample
+
+    def run(spec):
+        if spec.index == 2:
+            raise KeyboardInterrupt
+        return real(spec)
+
+    monkeypatch.setattr(sw, "run_sample", run)
+    rec = tmp_path / "samples.jsonl"
+    with pytest.raises(Interrupted) as info:
+        sweep(src, 5, workers=1, seed=3, scales=(1.0,), methods=("closed-form",), records=rec)
+    res = info.value.result
+    assert isinstance(info.value, KeyboardInterrupt) and (info.value.done, info.value.total) == (2, 5)
+    assert [r["sample"] for r in res.rows] == [0, 1] and res.partial and res.samples_done == 2
+    s = res.summary()
+    assert s["partial"] is True and s["samples_done"] == 2 and s["samples"] == 5
+    assert "partial: 2 of 5 samples" in summary_text(s)
+    assert res.csv_text().startswith("# partial: 2 of 5 samples")
+    assert "partial: 2 of 5 samples" in plot_success(res).axes[0].get_title()
+    assert "partial: 2 of 5 samples" in plot_margins(res).texts[0].get_text()
+    assert [json.loads(ln)["sample"] for ln in rec.read_text().splitlines()[1:]] == [0, 1]
+    monkeypatch.setattr(sw, "run_sample", real)
+    done = sweep(src, 5, workers=1, seed=3, scales=(1.0,), methods=("closed-form",), records=rec, resume=True)
+    assert done.resumed == 2 and not done.partial and "partial" not in done.csv_text()
+
+
+def test_a_sweep_interrupted_before_any_sample_writes_empty_partial_outputs(tmp_path, monkeypatch):
+    """Ctrl-C before the first sample finishes: Interrupted with no rows; the outputs are still written (no
+    warning, e.g. of an empty plot legend) and say partial: 0 of 3 samples."""
+    import synth.sweep as sw
+
+    def run(spec):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sw, "run_sample", run)
+    with pytest.raises(Interrupted) as info:
+        sweep(_box_file(), 3, workers=1, methods=("closed-form", "qp"))
+    res = info.value.result
+    assert res.rows == [] and res.samples_done == 0
+    files = res.write(tmp_path / "d")
+    assert json.loads(Path(files["summary"]).read_text())["samples_done"] == 0
+    assert Path(files["csv"]).read_text().startswith("# partial: 0 of 3 samples")
+
+
+@pytest.mark.slow
+def test_a_dask_worker_killed_mid_run_gives_the_local_results(tmp_path):
+    """Two worker processes, one SIGKILLed after a few samples: the scheduler reruns its tasks and the rows are
+    those of the in-process run."""
+    distributed = pytest.importorskip("distributed")
+    import os
+    import signal
+    import threading
+    import time
+
+    src = _box_file()
+    kw = dict(seed=9, scales=(0.5, 1.0), methods=("closed-form",))
+    ref = sweep(src, 60, workers=1, **kw)
+    rec = tmp_path / "samples.jsonl"
+    killed: list[int] = []
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                                  host="127.0.0.1") as cl, distributed.Client(cl) as client:
+        pids = list(client.run(os.getpid).values())
+
+        def kill_one() -> None:
+            end = time.monotonic() + 60
+            while time.monotonic() < end:
+                if rec.exists() and len(rec.read_text().splitlines()) > 4:
+                    os.kill(pids[0], signal.SIGKILL)
+                    killed.append(pids[0])
+                    return
+                time.sleep(0.02)
+
+        t = threading.Thread(target=kill_one)
+        t.start()
+        res = sweep(src, 60, scheduler=cl.scheduler_address, records=rec, **kw)
+        t.join()
+    assert killed
+    assert res.csv_text() == ref.csv_text()
