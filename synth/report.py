@@ -34,7 +34,10 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .outputs import OutputDir
 
 #: Closed-loop methods simulated for every problem.
 SIM_METHODS: tuple[str, ...] = ("closed-form", "qp")
@@ -461,12 +464,26 @@ def _draw(rep: ProblemReport, problem: Any, v_t: Any, cmds: dict[str, Any], resu
 
 @dataclass
 class Report:
-    """A comparison over problem files: the per-problem results and the run's wall time [s]."""
+    """A comparison over problem files: the per-problem results and the run's wall time [s].
+
+    ``total`` is the number of problem files asked for (None: as many as ``problems``); an
+    interrupted run has fewer problems (``partial``).
+    """
 
     problems: list[ProblemReport]
     seconds: float
     jobs: int
     files: dict[str, Path] = field(default_factory=dict)
+    total: int | None = None
+
+    @property
+    def partial(self) -> bool:
+        """Whether fewer problems were analysed than asked for (an interrupted run)."""
+        return self.total is not None and len(self.problems) < self.total
+
+    def partial_note(self) -> str:
+        """``"partial: k of N problems"`` for a partial report, ``""`` otherwise."""
+        return f"partial: {len(self.problems)} of {self.total} problems" if self.partial else ""
 
     @property
     def n_failed(self) -> int:
@@ -500,7 +517,13 @@ def _default_jobs() -> int:
 
 def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None = None, images: bool = True,
             progress: bool = True) -> tuple[list[ProblemReport], int]:
-    """Analyse every problem (in ``jobs`` worker processes) in input order; one stderr line each."""
+    """Analyse every problem (in ``jobs`` worker processes) in input order; one stderr line each.
+
+    A Ctrl-C stops the workers at once and raises :class:`synth.pool.Interrupted` whose
+    ``result`` is ``(finished problems in input order, jobs)``.
+    """
+    from .pool import Interrupted, process_pool
+
     paths = [str(p) for p in paths]
     n = len(paths)
     jobs = min(_default_jobs() if jobs is None else max(1, jobs), max(1, n))
@@ -510,61 +533,92 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
         if progress:
             print(_progress_line(rep, done, n), file=sys.stderr, flush=True)
 
-    if jobs <= 1:
-        for i, p in enumerate(paths):
-            out[i] = analyze_problem(p, i, solver=solver, images=images)
-            report(out[i], i + 1)  # type: ignore[arg-type]
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+    try:
+        if jobs <= 1:
+            for i, p in enumerate(paths):
+                out[i] = rep = analyze_problem(p, i, solver=solver, images=images)
+                report(rep, i + 1)
+        else:
+            import multiprocessing as mp
 
-        # fork: no re-import in the workers, and `python -m synth` has no __main__ guard for spawn.
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context(method)) as ex:
-            futs = {ex.submit(analyze_problem, p, i, solver=solver, images=images): i for i, p in enumerate(paths)}
-            for done, fut in enumerate(as_completed(futs), 1):
-                i = futs[fut]
-                try:
-                    rep = fut.result()
-                except Exception:  # noqa: BLE001 - a crashed worker: report it for that problem
-                    stem = Path(paths[i]).stem
-                    rep = ProblemReport(i, paths[i], f"{i + 1:02d}-{slugify(stem)}", stem,
-                                        internal_error=traceback.format_exc())
-                out[i] = rep
-                report(rep, done)
+            # fork: no re-import in the workers, and `python -m synth` has no __main__ guard for spawn.
+            method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+            with process_pool(jobs, mp.get_context(method)) as pool:
+                call = functools.partial(_analyze_indexed, solver=solver, images=images)
+                for done, ((i, p), fut) in enumerate(pool.imap_unordered(call, enumerate(paths)), 1):
+                    try:
+                        rep = fut.result()
+                    except Exception:  # noqa: BLE001 - a crashed worker: report it for that problem
+                        stem = Path(p).stem
+                        rep = ProblemReport(i, p, f"{i + 1:02d}-{slugify(stem)}", stem,
+                                            internal_error=traceback.format_exc())
+                    out[i] = rep
+                    report(rep, done)
+    except KeyboardInterrupt:
+        kept = [r for r in out if r is not None]
+        raise Interrupted((kept, jobs), len(kept), n, "problems") from None
     return [r for r in out if r is not None], jobs
 
 
-def build_report(paths: Sequence[str], out_dir: str | Path, *, jobs: int | None = None, solver: str | None = None,
-                 progress: bool = True) -> Report:
-    """Analyse ``paths`` and write ``index.html``, ``report.md``, ``report.json`` and ``img/*.png``
-    into ``out_dir``.
+def _analyze_indexed(item: tuple[int, str], *, solver: str | None, images: bool) -> ProblemReport:
+    """:func:`analyze_problem` of ``(index, path)`` (for the pool)."""
+    i, p = item
+    return analyze_problem(p, i, solver=solver, images=images)
 
-    Returns the :class:`Report` (``files`` names what was written).
+
+def build_report(paths: Sequence[str], out_dir: str | Path | OutputDir, *, jobs: int | None = None,
+                 solver: str | None = None, progress: bool = True) -> Report:
+    """Analyse ``paths`` and write ``index.html``, ``report.md``, ``report.json`` and ``img/*.png``
+    into ``out_dir`` (see :func:`write_report`).
+
+    Returns the :class:`Report` (``files`` names what was written). On Ctrl-C the problems that
+    finished are written as a report marked partial, then :class:`synth.pool.Interrupted` is
+    raised with that :class:`Report` as its ``result``.
     """
+    from .outputs import OutputDir
+    from .pool import Interrupted
+
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
     t0 = time.perf_counter()
-    reps, used = run_all(paths, jobs=jobs, solver=solver, progress=progress)
-    report = Report(reps, 0.0, used)
+    stopped: Interrupted | None = None
+    try:
+        reps, used = run_all(paths, jobs=jobs, solver=solver, progress=progress)
+    except Interrupted as exc:
+        stopped = exc
+        reps, used = exc.result
+    report = Report(reps, 0.0, used, total=len(paths))
     report.seconds = time.perf_counter() - t0
-    write_report(report, out_dir)
+    write_report(report, out)
+    if stopped is not None:
+        raise Interrupted(report, len(reps), len(paths), "problems")
     return report
 
 
-def write_report(report: Report, out_dir: str | Path) -> dict[str, Path]:
-    """Write the HTML page, the Markdown twin with its pictures, and the JSON numbers."""
+def write_report(report: Report, out_dir: str | Path | OutputDir) -> dict[str, Path]:
+    """Write the HTML page, the Markdown twin with its pictures, and the JSON numbers, each file
+    atomically; a partial report says so in its title, first paragraph and JSON (``partial``).
+
+    ``out_dir`` is a path (the previous report's files there are removed first) or an
+    :class:`synth.outputs.OutputDir`.
+    """
+    from .outputs import OutputDir
     from .report_html import render_html
 
-    out = Path(out_dir)
-    img = out / "img"
-    img.mkdir(parents=True, exist_ok=True)
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
     for p in report.problems:
         for name, png in p.images.items():
-            (img / image_file(p, name)).write_bytes(png)
+            out.write_bytes(f"img/{image_file(p, name)}", png)
     doc = document(report)
-    files = {"html": out / "index.html", "markdown": out / "report.md", "json": out / "report.json"}
-    files["html"].write_text(render_html(doc, title=TITLE), encoding="utf-8")
-    files["markdown"].write_text(render_markdown(doc, title=TITLE), encoding="utf-8")
-    files["json"].write_text(json.dumps(report_json(report), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    title = TITLE
+    if report.partial:
+        note = report.partial_note()
+        title = f"{TITLE} ({note})"
+        doc.insert(0, Para(f"{note}: the run was interrupted; the problems not analysed are missing.", "error"))
+    js = {"partial": report.partial, "problems_total": len(report.problems) if report.total is None else report.total,
+          **report_json(report)}
+    files = {"html": out.write_text("index.html", render_html(doc, title=title)),
+             "markdown": out.write_text("report.md", render_markdown(doc, title=title)),
+             "json": out.write_text("report.json", json.dumps(js, indent=1, allow_nan=False) + "\n")}
     report.files = files
     return files
 
