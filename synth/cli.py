@@ -160,22 +160,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     problem = _load(args.file)
     v_c = _parse_vec(args.velocity, "--velocity") if args.velocity else None
     method = "constant" if v_c is not None else args.method
+    stem = f"{problem.name or Path(args.file).stem}-{method}"
+    out = _out_dir(args.out, f"simulate {stem}")
     res = simulate(problem, method, v_c=v_c, dt=args.dt, max_steps=args.max_steps, solver=args.solver,
                    progress=True, ambiguity=args.ambiguity,
                    uncertainty=None if args.nominal else problem.uncertainty)
     summary = res.summary()
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        stem = f"{problem.name or Path(args.file).stem}-{method}"
-        traj = out / f"{stem}.{args.format}"
-        (res.write_csv if args.format == "csv" else res.write_jsonl)(traj)
+    if out is not None:
         from .plot import draw_simulation
 
-        pic = out / f"{stem}.png"
-        draw_simulation(problem, res, pic)
-        summary["trajectory"] = str(traj)
-        summary["picture"] = str(pic)
+        with out.atomic(f"{stem}.{args.format}") as tmp:
+            (res.write_csv if args.format == "csv" else res.write_jsonl)(tmp)
+        with out.atomic(f"{stem}.png") as tmp:
+            draw_simulation(problem, res, tmp)
+        summary["trajectory"] = str(out.root / f"{stem}.{args.format}")
+        summary["picture"] = str(out.root / f"{stem}.png")
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -185,11 +184,29 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if res.reached_goal else 3
 
 
+def _out_dir(path: str | None, group: str, keep: Sequence[str] = ()) -> Any:
+    """The ``--out`` directory of a run (:class:`synth.outputs.OutputDir`), checked before any
+    computation; None without ``--out``."""
+    if not path:
+        return None
+    from .outputs import OutputDir
+
+    return OutputDir(path, group, keep=keep)
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     """The comparison report: closed form, QP and paper-literal commands over problem files."""
+    from .pool import Interrupted
     from .report import build_report
 
-    report = build_report(args.files, args.out, jobs=args.jobs, solver=args.solver, progress=not args.quiet)
+    out = _out_dir(args.out, "compare")
+    try:
+        report = build_report(args.files, out, jobs=args.jobs, solver=args.solver, progress=not args.quiet)
+    except Interrupted as exc:
+        report = exc.result
+        print(f"interrupted: wrote the report of the {exc.done} of {exc.total} problems that finished, marked "
+              f"partial, to {out.root}", file=sys.stderr)
+        return 130
     n, bad = len(report.problems), report.n_failed
     f = report.files
     print(f"wrote {f['html']} and {f['markdown']} ({n} problem{'s' if n != 1 else ''}"
@@ -276,32 +293,63 @@ def _scales_arg(text: str) -> Any:
     return tuple(parts)
 
 
+def _quiet_dask_logs() -> None:
+    """Silence distributed's loggers: they log a lost connection with tracebacks, the command says it in one line."""
+    import contextlib
+    import logging
+
+    with contextlib.suppress(ImportError):
+        import distributed  # noqa: F401 - creates and configures its loggers
+    for name in ["distributed", *logging.root.manager.loggerDict]:
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Monte Carlo sweep of a problem or task file over its uncertainty set."""
     import time
 
-    from .sweep import load_source, summary_text, sweep
+    from .errors import SynthError
+    from .pool import Interrupted
+    from .sweep import RECORDS, load_source, summary_text, sweep
 
     source = load_source(args.file)
     if args.samples < 1:
-        from .errors import SynthError
-
         raise SynthError(f"--samples must be >= 1, got {args.samples}")
+    if args.resume and not args.out:
+        raise SynthError("--resume needs --out DIR, the directory of the sweep to continue")
+    out = _out_dir(args.out, "sweep", keep=(RECORDS,) if args.resume else ())
+    if args.scheduler:
+        _quiet_dask_logs()
+    records = None if out is None else out.path(RECORDS)
     t0 = time.perf_counter()
-    res = sweep(source, args.samples, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
-                scales=args.scales, start_error=args.start_error, methods=tuple(args.methods.split(",")),
-                dt=args.dt, progress=True)
+    stopped: Interrupted | None = None
+    try:
+        res = sweep(source, args.samples, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                    scales=args.scales, start_error=args.start_error, methods=tuple(args.methods.split(",")),
+                    dt=args.dt, progress=True, records=records, resume=args.resume)
+    except Interrupted as exc:
+        stopped = exc
+        res = exc.result
     res.meta["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    if res.resumed:
+        print(f"resumed: {res.resumed} of {res.samples} samples were in {records}", file=sys.stderr)
     summary = res.summary()
-    if args.out:
-        summary["files"] = res.write(args.out)
+    if out is not None:
+        summary["files"] = res.write(out)
     if args.json:
         print(json.dumps(summary, indent=2, default=float))
     else:
         print(summary_text(summary))
         print(f"  wall time {res.meta['wall_time_s']:.1f} s")
-        if args.out:
+        if out is not None:
             print("  wrote " + ", ".join(summary["files"].values()))
+    if stopped is not None:
+        kept = f"kept {res.samples_done} of {res.samples} samples"
+        print(f"interrupted: {kept} in {records}; continue with the same command and --resume" if records else
+              f"interrupted: {res.samples_done} of {res.samples} samples finished (not saved: no --out)",
+              file=sys.stderr)
+        return 130
     return 0
 
 
@@ -312,19 +360,20 @@ def cmd_task(args: argparse.Namespace) -> int:
     from .task import load_task, run_task
 
     task = load_task(args.file)
+    stem = f"{task.name or Path(args.file).stem}-{args.method}"
+    out = _out_dir(args.out, f"task {stem}")
     res = run_task(task, args.method, robust=not args.nominal, dt=args.dt, solver=args.solver)
     summary = res.summary()
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         traj = res.trajectory()
-        stem = f"{task.name or Path(args.file).stem}-{args.method}"
-        traj.write_csv(out / f"{stem}.csv")
         from .plot import draw_simulation
 
-        draw_simulation(task.step_problem(len(task.steps) - 1), traj, out / f"{stem}.png")
-        summary["trajectory"] = str(out / f"{stem}.csv")
-        summary["picture"] = str(out / f"{stem}.png")
+        with out.atomic(f"{stem}.csv") as tmp:
+            traj.write_csv(tmp)
+        with out.atomic(f"{stem}.png") as tmp:
+            draw_simulation(task.step_problem(len(task.steps) - 1), traj, tmp)
+        summary["trajectory"] = str(out.root / f"{stem}.csv")
+        summary["picture"] = str(out.root / f"{stem}.png")
     if args.json:
         print(json.dumps(summary, indent=2, default=float))
     else:
@@ -431,7 +480,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start-pose error bounds at scale 1 (default: position,position,normal_angle)")
     s.add_argument("--methods", default="closed-form,qp", help="comma-separated: closed-form, qp")
     s.add_argument("--dt", type=float, default=None, help="control period [s] (default: the simulator's)")
-    s.add_argument("--out", default=None, metavar="DIR", help="write samples.csv, summary.json and plots here")
+    s.add_argument("--out", default=None, metavar="DIR", help="write samples.jsonl (records, as samples finish), "
+                   "samples.csv, summary.json and plots here")
+    s.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR (same FILE "
+                   "and options)")
     s.add_argument("--json", action="store_true", help="print the JSON summary")
     s.set_defaults(func=cmd_sweep)
 
@@ -466,6 +518,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except BrokenPipeError:
         return 0
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
