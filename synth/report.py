@@ -522,7 +522,7 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
     A Ctrl-C stops the workers at once and raises :class:`synth.pool.Interrupted` whose
     ``result`` is ``(finished problems in input order, jobs)``.
     """
-    from .pool import Interrupted, process_pool
+    from .pool import Interrupted, deferred_sigint, process_pool
 
     paths = [str(p) for p in paths]
     n = len(paths)
@@ -536,8 +536,10 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
     try:
         if jobs <= 1:
             for i, p in enumerate(paths):
-                out[i] = rep = analyze_problem(p, i, solver=solver, images=images)
-                report(rep, i + 1)
+                rep = analyze_problem(p, i, solver=solver, images=images)
+                with deferred_sigint():     # kept and reported, or neither
+                    out[i] = rep
+                    report(rep, i + 1)
         else:
             import multiprocessing as mp
 
@@ -552,8 +554,9 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
                         stem = Path(p).stem
                         rep = ProblemReport(i, p, f"{i + 1:02d}-{slugify(stem)}", stem,
                                             internal_error=traceback.format_exc())
-                    out[i] = rep
-                    report(rep, done)
+                    with deferred_sigint():
+                        out[i] = rep
+                        report(rep, done)
     except KeyboardInterrupt:
         kept = [r for r in out if r is not None]
         raise Interrupted((kept, jobs), len(kept), n, "problems") from None

@@ -438,7 +438,8 @@ class SampleRecords:
         return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), done)
 
     def append(self, index: int, rows: list[dict[str, Any]]) -> None:
-        """Record sample ``index`` (once; a repeat is ignored): one line, written and fsynced."""
+        """Record sample ``index`` (once; a repeat is ignored): one line, written at once, fsynced within
+        :data:`FSYNC_INTERVAL` s (and at :meth:`close`)."""
         if index in self.done:
             return
         line = json.dumps({"record": "sample", "sample": index, "rows": rows}, default=_plain, allow_nan=True)
