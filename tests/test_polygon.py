@@ -301,3 +301,210 @@ def test_vectorized_depths_equal_the_scalar_point_depth(seed, u_shape):
     assert deepest_inside(poly.depth_arrays, pts) == pytest.approx(max(0.0, float(expected.max())), abs=1e-12)
     x, y, phi = rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-np.pi, np.pi)
     assert np.allclose(to_frame(poly.transformed(x, y, phi), x, y, phi), poly.vertices, atol=1e-12)
+
+
+# ---------------------------------------------------------------- defects: the sweep against the quadratic reference
+
+
+def reference_defects(vertices: np.ndarray, tol: float) -> list[str]:
+    """The former O(n^2) polygon_defects: every vertex pair, every pair of non-adjacent edges."""
+    from synth.polygon import segments_intersect
+
+    v = np.asarray(vertices, dtype=float)
+    n = v.shape[0]
+    out = [f"vertices {k} and {(k + 1) % n} coincide (zero-length edge {k})"
+           for k in range(n) if np.linalg.norm(v[(k + 1) % n] - v[k]) <= tol]
+    out += [f"vertices {i} and {j} are repeated" for i in range(n) for j in range(i + 2, n)
+            if np.linalg.norm(v[i] - v[j]) <= tol and not (i == 0 and j == n - 1)]
+    if out:
+        return out
+    for i in range(n):
+        for j in range(i + 2, n):
+            if not (i == 0 and j == n - 1) and segments_intersect(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n], tol):
+                return [f"edges {i} and {j} intersect (the polygon is self-intersecting)"]
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    if abs(area2) <= tol * max(float(np.max(np.ptp(v, axis=0))), tol):
+        return ["the polygon has zero area (all vertices collinear)"]
+    return ["the vertices are clockwise; list them counter-clockwise"] if area2 < 0 else []
+
+
+def _kind(defects: list[str]) -> str:
+    words = ("coincide", "repeated", "intersect", "zero area", "clockwise")
+    return next((w for w in words if defects and w in defects[0]), "valid")
+
+
+def _random_vertex_list(rng: np.random.Generator, mode: int) -> np.ndarray:
+    n = int(rng.integers(3, 14))
+    if mode == 0:  # a small integer grid: repeated vertices, vertices on edges, collinear overlaps
+        return rng.integers(0, 5, size=(n, 2)).astype(float)
+    if mode == 1:  # generic positions: mostly self-intersecting
+        return rng.normal(size=(n, 2))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))  # star-shaped: simple unless rounded onto a grid
+    v = rng.uniform(0.3, 1.0, n)[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+    return np.round(4 * v) / 4 if mode == 3 else v
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2, 3])
+def test_defects_agree_with_the_quadratic_reference_on_random_vertex_lists(mode: int) -> None:
+    """On 1500 random vertex lists per kind, the sweep finds the same first defect as the O(n^2) reference; a
+    reported pair of edges really intersects."""
+    from synth.polygon import segments_intersect
+
+    rng = np.random.default_rng(100 + mode)
+    kinds: set[str] = set()
+    for _ in range(1500):
+        v = _random_vertex_list(rng, mode)
+        ref, got = reference_defects(v, 1e-9), polygon_defects(v, 1e-9)
+        assert _kind(got) == _kind(ref), (v.tolist(), ref, got)
+        kinds.add(_kind(ref))
+        if _kind(ref) == "intersect":
+            i, j = (int(w) for w in got[0].split()[1:4:2])
+            n = len(v)
+            assert abs(i - j) % n not in (1, n - 1)
+            assert segments_intersect(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n], 1e-9), (v.tolist(), got)
+        else:
+            assert got == ref
+    assert "intersect" in kinds and ("valid" in kinds or "clockwise" in kinds)
+
+
+def _star(n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    return rng.uniform(0.5, 1.0, n)[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+
+
+def _comb(teeth: int) -> np.ndarray:
+    """A comb: long thin teeth close together (bad for grid bucketing, easy for a sweep), CCW."""
+    pts = [(0.0, -0.1), (1.0, -0.1)]
+    for k in reversed(range(teeth)):
+        x0 = k / teeth
+        x1 = x0 + 0.5 / teeth
+        pts += [(x1, 0.0), (x1, 1.0), (x0, 1.0), (x0, 0.0)]
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("name", ["star", "comb", "comb-rotated", "comb-transposed"])
+def test_large_simple_polygons_are_valid(name: str) -> None:
+    """Simple polygons of 4,000 to 10,000 vertices (random star, comb with 1,000 teeth, rotated, transposed and
+    re-ordered CCW) have no defects; reflected (clockwise) they are reported clockwise."""
+    v = {"star": _star(10_000), "comb": _comb(1000), "comb-rotated": _comb(1000) @ rot(0.7).T,
+         "comb-transposed": _comb(1000)[::-1, ::-1]}[name]
+    assert polygon_defects(v, 1e-9) == []
+    assert polygon_defects(v[::-1], 1e-9) == ["the vertices are clockwise; list them counter-clockwise"]
+
+
+def _with_spike(v: np.ndarray, k: int) -> np.ndarray:
+    """The star ``v`` with vertex ``k`` moved to the far side (radius 3, opposite direction): its two edges run
+    through the middle and out, crossing the boundary."""
+    w = v.copy()
+    w[k] = -3.0 * v[k] / np.linalg.norm(v[k])
+    return w
+
+
+@pytest.mark.parametrize(("name", "vertices", "words"), [
+    ("vertex on a far edge", np.array([[0, 0], [4, 0], [4, 2], [2, 0], [0, 2]], dtype=float), "intersect"),
+    ("vertical edges crossing", np.array([[0, 0], [2, 0], [2, 2], [1, 2], [1, -1], [0, -1]], dtype=float),
+     "intersect"),
+    ("collinear overlap", np.array([[0, 0], [3, 0], [3, 1], [2, 1], [2, 0], [1, 0], [1, 2], [0, 2]],
+                                   dtype=float), "intersect"),
+    ("spike back along itself", np.array([[0, 0], [3, 0], [1, 0], [1, 1], [0, 1]], dtype=float), "intersect"),
+    ("pinched within the tolerance", np.array([[0, 0], [2, 0], [1, 1], [2, 2], [0, 2], [1, 1.0000000001]]),
+     "repeated"),
+    ("vertex a tolerance above an edge", np.array([[0, 0], [4, 0], [4, 2], [2, 5e-10], [0, 2]]), "intersect"),
+    ("steep edge a tolerance from a vertex", np.array([[0, 0], [0, 4], [-2, 4], [5e-10, 2], [-2, 0]])[::-1],
+     "intersect"),
+    ("nested figure eight", np.array([[0, 0], [4, 0], [4, 4], [1, 4], [1, 1], [3, 1], [3, 3], [0, 3]],
+                                     dtype=float), "intersect"),
+])
+def test_crafted_self_intersections_are_found(name: str, vertices: np.ndarray, words: str) -> None:
+    """Vertices on far edges (exactly or within the tolerance, against flat and steep edges), crossing vertical
+    edges, collinear overlaps, spikes and nested loops are self-intersections, as the reference also says."""
+    got = polygon_defects(vertices, 1e-9)
+    assert got and words in got[0], (name, got)
+    assert _kind(reference_defects(vertices, 1e-9)) == _kind(got)
+
+
+@pytest.mark.parametrize("k", [0, 17, 2500, 5000, 9999])
+def test_one_spike_in_a_large_polygon_is_found(k: int) -> None:
+    """A 10,000-vertex star with one vertex moved across (its edges cross the far boundary, everything else simple)
+    is reported self-intersecting, naming one of the spike's edges and an edge it crosses."""
+    from synth.polygon import segments_intersect
+
+    v = _with_spike(_star(10_000, seed=3), k)
+    got = polygon_defects(v, 1e-9)
+    assert len(got) == 1 and "intersect" in got[0]
+    a, b = (int(w) for w in got[0].split()[1:4:2])
+    n = len(v)
+    assert {(k - 1) % n, k} & {a, b}
+    assert segments_intersect(v[a], v[(a + 1) % n], v[b], v[(b + 1) % n], 1e-9)
+
+
+def test_diameter_is_the_largest_vertex_distance() -> None:
+    """The hull-based diameter equals the all-pairs maximum, for small random polygons and for a 2,500-vertex
+    convex one (rotating calipers), to the last bit."""
+    rng = np.random.default_rng(7)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, 2500))
+    cases = [rng.normal(size=(int(rng.integers(3, 60)), 2)) for _ in range(200)]
+    cases += [rng.integers(0, 4, size=(12, 2)).astype(float) for _ in range(50)]
+    cases += [np.column_stack((np.cos(ang), 0.3 * np.sin(ang)))]
+    for v in cases:
+        d = v[:, None, :] - v[None, :, :]
+        assert Polygon(v).diameter == float(np.sqrt(np.max(np.sum(d * d, axis=-1))))
+
+
+def reference_penetration(p: np.ndarray, q: np.ndarray, tol: float) -> str | None:
+    """The former all-pairs penetration test (same order of checks, scalar loops)."""
+    from synth.polygon import _collinear_overlap, _on_segment, _orient, point_depth, segments_cross
+
+    n, m = len(p), len(q)
+    for i in range(n):
+        for j in range(m):
+            if segments_cross(p[i], p[(i + 1) % n], q[j], q[(j + 1) % m], tol):
+                return f"edge {i} of the first crosses edge {j} of the second"
+    for first, other, (u, w) in (("first", "second", (p, q)), ("second", "first", (q, p))):
+        for i in range(len(u)):
+            if point_depth(w, u[i]) > tol:
+                return f"vertex {i} of the {first} lies inside the {other}"
+    for first, other, (u, w) in (("first", "second", (p, q)), ("second", "first", (q, p))):
+        for i in range(len(u)):
+            a, b = u[i], u[(i + 1) % len(u)]
+            d = b - a
+            ts = sorted([0.0, 1.0] + [min(1.0, max(0.0, float((x - a) @ d) / float(d @ d)))
+                                      for x in w if _on_segment(a, b, x, tol)])
+            for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
+                if (t1 - t0) * math.hypot(*d) > tol and point_depth(w, a + 0.5 * (t0 + t1) * d) > tol:
+                    return f"edge {i} of the {first} passes through the interior of the {other}"
+    for i in range(n):
+        a, b = p[i], p[(i + 1) % n]
+        for j in range(m):
+            c, d = q[j], q[(j + 1) % m]
+            if (float((b - a) @ (d - c)) > 0 and abs(_orient(a, b, c)) <= tol and abs(_orient(a, b, d)) <= tol
+                    and _collinear_overlap(a, b, c, d) > tol):
+                return f"edge {i} of the first and edge {j} of the second overlap with the interiors on the same side"
+    return None
+
+
+def test_penetration_agrees_with_the_all_pairs_reference() -> None:
+    """On 800 random pairs of simple polygons (integer grids, with touching edges and vertices, and stars), the
+    bounding-box-restricted penetration test gives the reference's message."""
+    rng = np.random.default_rng(11)
+
+    def simple() -> np.ndarray:
+        while True:
+            k = int(rng.integers(3, 9))
+            if rng.random() < 0.4:
+                v = rng.integers(0, 5, size=(k, 2)).astype(float)
+            else:
+                ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+                v = rng.uniform(0.5, 2, k)[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+                v = (np.round(2 * v) / 2 if rng.random() < 0.5 else v) + rng.integers(-2, 3, size=2)
+            if not polygon_defects(v, 1e-9):
+                return v
+
+    overlaps = 0
+    for _ in range(800):
+        p, q = simple(), simple()
+        want = reference_penetration(p, q, 1e-9)
+        assert penetration(p, q, 1e-9) == want, (p.tolist(), q.tolist())
+        overlaps += want is not None
+    assert 100 < overlaps < 700
