@@ -7,16 +7,135 @@ once, when it is built by :func:`synth.load_problem`, so the math code can trust
 from __future__ import annotations
 
 import math
+import numbers
+import reprlib
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import InputError
 from .polygon import Polygon
 
 Array = NDArray[np.float64]
+
+# ---------------------------------------------------------------- valid ranges (docs/problem-format.md)
+# Lengths are relative to ``size``, the mobile polygon's diameter, so that the ranges do not depend on the
+# unit of length; the absolute bounds keep every product the code forms (areas, second moments ~ size^4,
+# forces ~ damping * speed and their squares) a normal floating-point number.
+
+#: Smallest and largest ``size`` (the mobile polygon's diameter) [length].
+SIZE_RANGE = (1e-30, 1e30)
+#: ``|x|``, ``|y|`` of the world (fixed vertices, start and goal positions, ``uncertainty.position``) at most
+#: ``WORLD_REACH * size``: their rounding error (``2.2e-16 |x|``) stays below ``2.2e-10 size``, far under the
+#: geometric tolerance ``1e-6 size``.
+WORLD_REACH = 1e6
+#: The mobile vertices within ``BODY_REACH * size`` of the origin of {T}, and ``rho`` within
+#: ``[size / BODY_REACH, BODY_REACH * size]``: rotated by up to ``PHI_MAX``, a vertex's rounding error stays
+#: below ``2.2e-10 size``.
+BODY_REACH = 1e3
+#: Largest ``|phi|`` of a pose [rad] (about 160 turns).
+PHI_MAX = 1e3
+#: Largest friction coefficient: the forward model is exact up to it (a friction cone within 0.06 degrees of
+#: a half-plane); real contacts have ``mu`` below about 10.
+MU_MAX = 1e3
+#: Smallest and largest damping eigenvalue, ``speed``, ``push`` and ``beta`` weight: forces
+#: (``damping * speed``, up to 1e60) and their squares stay normal floats.
+MAGNITUDE_RANGE = (1e-30, 1e30)
+#: Most vertices of one polygon (validation is ``O(n log n)``, detection ``O(n_mobile n_fixed)``).
+MAX_VERTICES = 10_000
+#: Most mobile-vertex x fixed-vertex pairs: contact detection compares each mobile vertex with each fixed
+#: edge and each fixed vertex with each mobile edge, at every simulation step (about 0.1 s at 1e6).
+MAX_VERTEX_PAIRS = 1_000_000
+
+_SHOW = reprlib.Repr()
+_SHOW.maxlevel, _SHOW.maxlist, _SHOW.maxtuple, _SHOW.maxdict = 4, 8, 8, 8
+_SHOW.maxstring, _SHOW.maxother, _SHOW.maxlong = 60, 60, 40
+
+
+def show(value: Any) -> str:
+    """``repr(value)`` shortened for an error message (deep or long values are elided with ``...``)."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist() if value.size <= 64 else value
+    return _SHOW.repr(value)
+
+
+def is_number(value: Any) -> bool:
+    """Whether ``value`` is a real number (int, float, numpy scalar), booleans excluded."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def check_number(value: Any, what: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
+                 why: str = "") -> float:
+    """``value`` as a finite float in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``), else :class:`InputError`
+    naming ``what`` (and ``why``, the reason for the range)."""
+    if not is_number(value):
+        raise InputError(f"{what} must be a number, got {type(value).__name__} {show(value)}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise InputError(f"{what} = {show(value)} is beyond the floating-point range") from None
+    if not math.isfinite(x):
+        raise InputError(f"{what} = {x!r} must be finite")
+    if x < lo or x > hi or (lo_open and x == lo):
+        if hi < math.inf:
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        else:
+            rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
+        raise InputError(f"{what} = {x!r} is out of range: valid {rng}" + (f" ({why})" if why else ""))
+    return x
+
+
+def check_index(value: Any, n: int, what: str) -> int:
+    """``value`` as an integer index into ``n`` items (``0 .. n - 1``), else :class:`InputError`."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise InputError(f"{what} must be an integer index, got {type(value).__name__} {show(value)}")
+    k = int(value)
+    if not 0 <= k < n:
+        raise InputError(f"{what} = {k} is out of range: valid 0..{n - 1}")
+    return k
+
+
+def check_vector(value: Any, what: str, n: int = 3) -> Array:
+    """``value`` as a finite float array of shape ``(n,)``, else :class:`InputError`."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{what} must be {n} numbers, got {show(value)}") from None
+    if v.shape != (n,):
+        raise InputError(f"{what} must have shape ({n},), got shape {v.shape}: {show(value)}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{what} must be finite, got {v.tolist()}")
+    return v
+
+
+def check_choice(value: Any, choices: tuple[Any, ...], what: str) -> Any:
+    """``value`` if it is one of ``choices``, else :class:`InputError` listing them."""
+    if not isinstance(value, (str, type(None), int)) or value not in choices:
+        raise InputError(f"{what} = {show(value)}; valid: {', '.join(repr(c) for c in choices)}")
+    return value
+
+
+def check_instance(value: Any, kind: type, what: str) -> Any:
+    """``value`` if it is a ``kind``, else :class:`InputError`."""
+    if not isinstance(value, kind):
+        raise InputError(f"{what} must be a {kind.__name__}, got {type(value).__name__} {show(value)}")
+    return value
+
+
+def check_pose(pose: Any, what: str = "pose") -> Pose:
+    """``pose`` if it is a :class:`Pose` of finite numbers, else :class:`InputError`."""
+    check_instance(pose, Pose, what)
+    for name in ("x", "y", "phi"):
+        check_number(getattr(pose, name), f"{what}.{name}")
+    return pose
+
+
+def check_rho(rho: Any, what: str = "rho") -> float:
+    """``rho`` as a finite number > 0 [length], else :class:`InputError`."""
+    return check_number(rho, what, 0.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -28,13 +147,27 @@ class Pose:
     phi: float
 
     def generalized(self, rho: float) -> Array:
-        """Generalized coordinates ``p = (x, y, q = rho * phi)``, shape ``(3,)`` [length]."""
+        """Generalized coordinates ``p = (x, y, q = rho * phi)``, shape ``(3,)`` [length]; ``rho > 0``."""
+        if not (type(rho) is float and 0.0 < rho < math.inf):  # the fast path; else check (ints, numpy, bad)
+            check_rho(rho)
         return np.array([self.x, self.y, rho * self.phi])
 
     @staticmethod
     def from_generalized(p: Array, rho: float) -> Pose:
-        """Inverse of :meth:`generalized`."""
-        return Pose(float(p[0]), float(p[1]), float(p[2]) / rho)
+        """Inverse of :meth:`generalized`: ``p`` three finite numbers, ``rho > 0``; raises :class:`InputError`."""
+        try:
+            if not 0.0 < rho < math.inf:
+                raise TypeError
+            x, y, q = (float(c) for c in p)
+            phi = q / rho
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+            check_rho(rho)
+            check_vector(p, "p = (x, y, q)")
+            raise
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
+            check_vector(p, "p = (x, y, q)")
+            raise InputError(f"p = ({x!r}, {y!r}, {q!r}) with rho = {rho!r} gives phi = {phi!r}, not finite")
+        return Pose(x, y, phi)
 
 
 @dataclass(frozen=True)
@@ -51,6 +184,17 @@ class ContactSpec:
     fixed: int
     fixed_index: int
     mu: float
+
+    def __post_init__(self) -> None:
+        if self.type not in ("A", "B") or not isinstance(self.type, str):
+            raise InputError(f"ContactSpec.type = {show(self.type)}; valid: 'A' (mobile edge against fixed vertex) "
+                             "or 'B' (mobile vertex against fixed edge)")
+        for name in ("mobile_index", "fixed", "fixed_index"):
+            k = getattr(self, name)
+            if isinstance(k, (bool, np.bool_)) or not isinstance(k, numbers.Integral) or k < 0:
+                raise InputError(f"ContactSpec.{name} must be an integer index >= 0, got {show(k)}")
+        if not (is_number(self.mu) and 0.0 <= self.mu < math.inf):
+            raise InputError(f"ContactSpec.mu = {show(self.mu)} must be a finite number >= 0")
 
     def describe(self) -> str:
         """Short human-readable name, e.g. ``B: mobile vertex 0 / fixed[0] edge 2``."""
@@ -72,6 +216,14 @@ class CommandSpec:
     push: float = 1.0
     beta: tuple[float, float] = (1.0, 1.0)
 
+    def __post_init__(self) -> None:
+        check_number(self.speed, "CommandSpec.speed", 0.0, lo_open=True)
+        check_number(self.push, "CommandSpec.push", 0.0, lo_open=True)
+        if not isinstance(self.beta, (tuple, list)) or len(self.beta) != 2:
+            raise InputError(f"CommandSpec.beta must be two numbers > 0, got {show(self.beta)}")
+        for k, b in enumerate(self.beta):
+            check_number(b, f"CommandSpec.beta[{k}]", 0.0, lo_open=True)
+
 
 @dataclass(frozen=True)
 class Uncertainty:
@@ -86,8 +238,21 @@ class Uncertainty:
     normal_angle: float = 0.0
     position: float = 0.0
 
+    def __post_init__(self) -> None:
+        if self.mu is not None:
+            if not isinstance(self.mu, (tuple, list)) or len(self.mu) != 2:
+                raise InputError(f"Uncertainty.mu must be an interval (lo, hi) or None, got {show(self.mu)}")
+            lo = check_number(self.mu[0], "Uncertainty.mu[0]")
+            hi = check_number(self.mu[1], "Uncertainty.mu[1]")
+            if lo > hi:
+                raise InputError(f"Uncertainty.mu = ({lo!r}, {hi!r}) is reversed; write (lo, hi) with lo <= hi")
+        check_number(self.normal_angle, "Uncertainty.normal_angle", 0.0)
+        check_number(self.position, "Uncertainty.position", 0.0)
+
     def scaled(self, s: float, mu_nominal: float) -> Uncertainty:
-        """The set shrunk (``s < 1``) or grown about the nominal values by factor ``s``."""
+        """The set shrunk (``s < 1``) or grown about the nominal values by factor ``s >= 0``."""
+        check_number(s, "the scale s", 0.0)
+        check_number(mu_nominal, "mu_nominal")
         mu = None
         if self.mu is not None:
             lo, hi = self.mu
@@ -172,10 +337,10 @@ class Problem:
 
 
 def is_spd(B: Array) -> bool:
-    """Whether ``B`` is symmetric positive definite (Cholesky succeeds, symmetric to 1e-12)."""
+    """Whether ``B`` is symmetric positive definite (Cholesky succeeds, symmetric to 1e-12 of its largest entry)."""
     if B.shape != (3, 3) or not np.all(np.isfinite(B)):
         return False
-    if not np.allclose(B, B.T, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(B))))):
+    if not np.allclose(B, B.T, rtol=0, atol=1e-12 * float(np.max(np.abs(B)))):
         return False
     try:
         np.linalg.cholesky(B)

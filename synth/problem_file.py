@@ -17,7 +17,27 @@ from .contact import contact_geometry
 from .detect import detect_contacts
 from .errors import ProblemFileError
 from .polygon import Polygon, penetration, polygon_defects
-from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty, is_spd
+from .problem import (
+    BODY_REACH,
+    MAGNITUDE_RANGE,
+    MAX_VERTEX_PAIRS,
+    MAX_VERTICES,
+    MU_MAX,
+    PHI_MAX,
+    SIZE_RANGE,
+    WORLD_REACH,
+    CommandSpec,
+    ContactSpec,
+    Pose,
+    Problem,
+    Uncertainty,
+    is_number,
+    is_spd,
+    show,
+)
+
+#: Largest problem or task file read [bytes]; a polygon of MAX_VERTICES vertices takes about 0.5 MB.
+MAX_FILE_BYTES = 16 * 1024 * 1024
 
 TOP_KEYS = {"name", "mu", "rho", "damping", "mobile", "fixed", "start", "goal", "contacts", "command",
             "uncertainty"}
@@ -29,10 +49,15 @@ UNCERTAINTY_KEYS = {"mu", "normal_angle", "position"}
 
 
 class FieldReader:
-    """Typed access to the parsed TOML with messages that name the file and field."""
+    """Typed access to the parsed TOML with messages that name the file and field.
+
+    ``size`` is the mobile polygon's diameter once it has been read: world coordinates are bounded by
+    ``WORLD_REACH * size`` (see ``docs/problem-format.md``, "Valid ranges").
+    """
 
     def __init__(self, path: str) -> None:
         self.path = path
+        self.size: float | None = None
 
     def fail(self, field: str, reason: str) -> ProblemFileError:
         """The error for ``field`` (dotted path) with ``reason``."""
@@ -41,7 +66,7 @@ class FieldReader:
     def table(self, value: Any, field: str, allowed: set[str]) -> dict[str, Any]:
         """``value`` as a table whose keys are all in ``allowed``."""
         if not isinstance(value, dict):
-            raise self.fail(field, f"must be a table, got {type(value).__name__} {value!r}")
+            raise self.fail(field, f"must be a table, got {type(value).__name__} {show(value)}")
         unknown = sorted(set(value) - allowed)
         if unknown:
             raise self.fail(f"{field}.{unknown[0]}" if field else unknown[0],
@@ -50,11 +75,55 @@ class FieldReader:
 
     def number(self, value: Any, field: str) -> float:
         """``value`` as a finite number."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(field, f"must be a number, got {type(value).__name__} {value!r}")
-        if not math.isfinite(value):
-            raise self.fail(field, f"= {value!r} must be finite")
-        return float(value)
+        if not is_number(value):
+            raise self.fail(field, f"must be a number, got {type(value).__name__} {show(value)}")
+        try:
+            x = float(value)
+        except OverflowError:
+            digits = len(str(abs(int(value))))
+            raise self.fail(field, f"= an integer of {digits} digits is beyond the floating-point range "
+                            "(about 1.8e308)") from None
+        if not math.isfinite(x):
+            raise self.fail(field, f"= {x!r} must be finite")
+        return x
+
+    def bounded(self, value: Any, field: str, lo: float, hi: float, why: str, *, lo_open: bool = False) -> float:
+        """``value`` as a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``); ``why`` says where the
+        range comes from."""
+        x = self.number(value, field)
+        if x < lo or x > hi or (lo_open and x == lo):
+            if lo_open and lo == 0 and x <= 0:
+                raise self.fail(field, f"= {x!r} must be > 0")
+            if lo == 0 and x < 0:
+                raise self.fail(field, f"= {x!r} must be >= 0")
+            raise self.fail(field, f"= {x!r} is out of range: valid {'(' if lo_open else '['}{lo:.6g}, {hi:.6g}] "
+                            f"({why})")
+        return x
+
+    def magnitude(self, value: Any, field: str,
+                  why: str = "so that forces, damping x speed, and their squares stay normal floating-point "
+                  "numbers") -> float:
+        """``value`` as a positive number in ``MAGNITUDE_RANGE`` (damping, speed, push, beta)."""
+        x = self.number(value, field)
+        if x <= 0:
+            raise self.fail(field, f"= {x!r} must be > 0")
+        lo, hi = MAGNITUDE_RANGE
+        if not lo <= x <= hi:
+            raise self.fail(field, f"= {x!r} is out of range: valid [{lo:g}, {hi:g}] ({why})")
+        return x
+
+    def length(self, value: Any, field: str) -> float:
+        """``value`` as a world coordinate or length: ``|value| <= WORLD_REACH * size``."""
+        x = self.number(value, field)
+        reach = WORLD_REACH * self.size if self.size is not None else WORLD_REACH * SIZE_RANGE[1]
+        if abs(x) > reach:
+            raise self.fail(field, f"= {x!r} is out of range: |{field.rsplit('.', 1)[-1]}| <= {reach:.6g}, 1e6 "
+                            f"times the mobile polygon's size ({self._size_text()}), keeps rounding errors far "
+                            "below the geometric tolerance")
+        return x
+
+    def _size_text(self) -> str:
+        return f"diameter {self.size:.6g}" if self.size is not None else "not known yet"
 
     def positive(self, value: Any, field: str) -> float:
         """``value`` as a number > 0."""
@@ -70,10 +139,15 @@ class FieldReader:
             raise self.fail(field, f"= {x!r} must be >= 0")
         return x
 
+    def friction(self, value: Any, field: str) -> float:
+        """``value`` as a friction coefficient in ``[0, MU_MAX]``."""
+        return self.bounded(value, field, 0.0, MU_MAX, "the forward model is exact up to 1e3; real contacts have "
+                            "mu below about 10")
+
     def integer(self, value: Any, field: str) -> int:
         """``value`` as an integer (an index; booleans are refused)."""
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(field, f"must be an integer index, got {type(value).__name__} {value!r}")
+            raise self.fail(field, f"must be an integer index, got {type(value).__name__} {show(value)}")
         return value
 
     def required(self, table: dict[str, Any], key: str, field: str) -> Any:
@@ -83,14 +157,25 @@ class FieldReader:
         return table[key]
 
     def vertices(self, value: Any, field: str, tol_abs: float = 0.0) -> Polygon:
-        """``value`` as a valid counter-clockwise simple polygon (see :func:`synth.polygon.polygon_defects`)."""
+        """``value`` as a valid counter-clockwise simple polygon (see :func:`synth.polygon.polygon_defects`) of
+        at most ``MAX_VERTICES`` vertices; once the mobile polygon is known (``size``), every coordinate
+        within ``WORLD_REACH * size``."""
         if not isinstance(value, list) or len(value) < 3:
-            raise self.fail(field, f"must be a list of at least 3 [x, y] pairs, got {value!r}")
+            raise self.fail(field, f"must be a list of at least 3 [x, y] pairs, got {show(value)}")
+        if len(value) > MAX_VERTICES:
+            raise self.fail(field, f"has {len(value)} vertices, more than the {MAX_VERTICES} allowed per polygon")
         pts = []
+        reach = BODY_REACH * SIZE_RANGE[1] if self.size is None else WORLD_REACH * self.size
         for k, v in enumerate(value):
             if not isinstance(v, list) or len(v) != 2:
-                raise self.fail(f"{field}[{k}]", f"must be an [x, y] pair, got {v!r}")
-            pts.append([self.number(v[0], f"{field}[{k}][0]"), self.number(v[1], f"{field}[{k}][1]")])
+                raise self.fail(f"{field}[{k}]", f"must be an [x, y] pair, got {show(v)}")
+            xy = [self.number(v[0], f"{field}[{k}][0]"), self.number(v[1], f"{field}[{k}][1]")]
+            for c in (0, 1):
+                if abs(xy[c]) > reach:
+                    raise self.fail(f"{field}[{k}][{c}]", f"= {xy[c]!r} is out of range: |coordinate| <= {reach:.6g}"
+                                    + (f", 1e6 times the mobile polygon's size ({self._size_text()})"
+                                       if self.size is not None else " (1e3 times the largest size, 1e30)"))
+            pts.append(xy)
         arr = np.array(pts)
         scale = float(np.max(np.ptp(arr, axis=0)))
         defects = polygon_defects(arr, max(tol_abs, 1e-9 * max(scale, 1e-300)))
@@ -99,11 +184,13 @@ class FieldReader:
         return Polygon(arr)
 
     def pose(self, value: Any, field: str) -> Pose:
-        """``value`` as a pose table ``{x, y, phi}`` (``phi`` defaults to 0)."""
+        """``value`` as a pose table ``{x, y, phi}`` (``phi`` defaults to 0): ``|x|, |y| <= WORLD_REACH * size``,
+        ``|phi| <= PHI_MAX``."""
         t = self.table(value, field, POSE_KEYS)
-        return Pose(self.number(self.required(t, "x", field), f"{field}.x"),
-                    self.number(self.required(t, "y", field), f"{field}.y"),
-                    self.number(t.get("phi", 0.0), f"{field}.phi"))
+        return Pose(self.length(self.required(t, "x", field), f"{field}.x"),
+                    self.length(self.required(t, "y", field), f"{field}.y"),
+                    self.bounded(t.get("phi", 0.0), f"{field}.phi", -PHI_MAX, PHI_MAX,
+                                 "1e3 rad, about 160 turns, keeps the rotation's rounding error below the tolerance"))
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -127,32 +214,50 @@ def load_problem(path: str | Path) -> Problem:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """The parsed TOML document at ``path``; a missing, unreadable or malformed file raises
-    :class:`ProblemFileError`."""
+    """The parsed TOML document at ``path``; a missing, unreadable, oversized or malformed file raises
+    :class:`ProblemFileError`. A UTF-8 byte-order mark is accepted."""
     p = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ProblemFileError(p, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
+        f = Path(path)
+        if not f.is_file():
+            raise ProblemFileError(p, "", "file not found" if not f.exists() else "is not a regular file")
+        with f.open("rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ProblemFileError(p, "", f"is larger than {MAX_FILE_BYTES // (1024 * 1024)} MB; a problem file "
+                                   "holds a few polygons")
+        text = raw.decode("utf-8-sig")
+    except ProblemFileError:
+        raise
+    except (OSError, UnicodeDecodeError, TypeError, ValueError) as exc:
         raise ProblemFileError(p, "", f"cannot be read: {exc}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(p, "", f"is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ProblemFileError(p, "", "is not valid TOML here: arrays or tables nested too deeply "
+                               "(a problem file needs 3 levels)") from None
 
 
 def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
-    """Validate problem data (the parsed TOML as a dict) and build a :class:`Problem`."""
+    """Validate problem data (the parsed TOML as a dict) and build a :class:`Problem`.
+
+    Raises :class:`ProblemFileError` naming ``path``, the field and the reason; the valid ranges are those of
+    ``docs/problem-format.md``.
+    """
+    if not isinstance(path, str):
+        raise ProblemFileError(show(path), "", f"path must be a string naming the data's origin, got "
+                               f"{type(path).__name__}")
     rd = FieldReader(path)
     top = rd.table(data, "", TOP_KEYS)
     name = top.get("name", Path(path).stem if path != "<data>" else "")
     if not isinstance(name, str):
-        raise rd.fail("name", f"must be a string, got {name!r}")
-    mu = rd.nonnegative(rd.required(top, "mu", ""), "mu")
+        raise rd.fail("name", f"must be a string, got {show(name)}")
+    mu = rd.friction(rd.required(top, "mu", ""), "mu")
 
     mob = rd.table(rd.required(top, "mobile", ""), "mobile", {"vertices"})
-    mobile = rd.vertices(rd.required(mob, "vertices", "mobile"), "mobile.vertices")
+    mobile = read_mobile(rd, rd.required(mob, "vertices", "mobile"), "mobile.vertices")
     fixed_list = rd.required(top, "fixed", "")
     if not isinstance(fixed_list, list) or not fixed_list:
         raise rd.fail("fixed", "must be one or more [[fixed]] tables, each with vertices")
@@ -160,11 +265,24 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     for i, f in enumerate(fixed_list):
         ft = rd.table(f, f"fixed[{i}]", {"vertices"})
         fixed.append(rd.vertices(rd.required(ft, "vertices", f"fixed[{i}]"), f"fixed[{i}].vertices"))
+    pairs = mobile.n * sum(f.n for f in fixed)
+    if pairs > MAX_VERTEX_PAIRS:
+        raise rd.fail("fixed", f"the mobile polygon's {mobile.n} vertices and the fixed polygons' "
+                      f"{sum(f.n for f in fixed)} make {pairs} vertex pairs, more than the {MAX_VERTEX_PAIRS} that "
+                      "contact detection compares at each step; use fewer vertices")
 
+    size = mobile.diameter
+    rho_range = (size / BODY_REACH, BODY_REACH * size)
     if "rho" in top:
         rho, rho_defaulted = rd.positive(top["rho"], "rho"), False
+        if not rho_range[0] <= rho <= rho_range[1]:
+            raise rd.fail("rho", f"= {rho!r} is out of range: valid [{rho_range[0]:.6g}, {rho_range[1]:.6g}], 1e-3 "
+                          f"to 1e3 times the mobile polygon's size (diameter {size:.6g})")
     else:
         rho, rho_defaulted = mobile.radius_of_gyration, True
+        if not rho_range[0] <= rho <= rho_range[1]:
+            raise rd.fail("mobile.vertices", f"give rho: the polygon's radius of gyration {rho:.6g} is not within "
+                          f"1e-3 to 1e3 times its size (diameter {size:.6g})")
 
     damping = _damping(rd, top.get("damping", 1.0))
     start = rd.pose(rd.required(top, "start", ""), "start")
@@ -216,36 +334,66 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     return problem
 
 
+def read_mobile(rd: FieldReader, value: Any, field: str) -> Polygon:
+    """The mobile polygon: valid (:meth:`FieldReader.vertices`), its size (diameter) in ``SIZE_RANGE`` and its
+    vertices within ``BODY_REACH * size`` of the origin of {T}; sets ``rd.size``."""
+    mobile = rd.vertices(value, field)
+    size = mobile.diameter
+    lo, hi = SIZE_RANGE
+    if not lo <= size <= hi:
+        raise rd.fail(field, f"the polygon's size (diameter {size:.6g}) is out of range: valid [{lo:g}, {hi:g}] "
+                      "(areas and second moments, size^2 and size^4, must stay normal floating-point numbers); "
+                      "choose another unit of length")
+    far = np.hypot(mobile.vertices[:, 0], mobile.vertices[:, 1])
+    k = int(np.argmax(far))
+    if far[k] > BODY_REACH * size:
+        raise rd.fail(f"{field}[{k}]", f"is {far[k]:.6g} from the origin of {{T}}, more than 1e3 times the polygon's "
+                      f"size (diameter {size:.6g}); put the reference point {{T}} near the object")
+    rd.size = size
+    return mobile
+
+
 def _damping(rd: FieldReader, value: Any) -> np.ndarray:
+    lo, hi = MAGNITUDE_RANGE
     if isinstance(value, list):
         if len(value) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in value):
-            raise rd.fail("damping", f"must be a number b (B = b I) or a 3x3 list of numbers, got {value!r}")
+            raise rd.fail("damping", f"must be a number b (B = b I) or a 3x3 list of numbers, got {show(value)}")
         B = np.array([[rd.number(x, f"damping[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(value)])
-        if not np.allclose(B, B.T, rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(B))))):
-            raise rd.fail("damping", f"= {value!r} is not symmetric; B must be symmetric positive definite")
+        big = float(np.max(np.abs(B)))
+        if big > hi:
+            raise rd.fail("damping", f"has an entry of magnitude {big:.6g}, out of range: at most {hi:g} (forces, "
+                          "damping x speed, and their squares must stay finite)")
+        if not np.allclose(B, B.T, rtol=0, atol=1e-12 * big):  # relative: the unit of force is arbitrary
+            raise rd.fail("damping", f"= {show(value)} is not symmetric; B must be symmetric positive definite")
         if not is_spd(B):
             ev = np.linalg.eigvalsh(B)
-            raise rd.fail("damping", f"= {value!r} is not positive definite (eigenvalues "
+            raise rd.fail("damping", f"= {show(value)} is not positive definite (eigenvalues "
                           f"{np.round(ev, 6).tolist()}); B must be symmetric positive definite")
+        small = float(np.min(np.linalg.eigvalsh(B)))
+        if small < lo:
+            raise rd.fail("damping", f"has smallest eigenvalue {small:.6g}, out of range: at least {lo:g} (its "
+                          "inverse and squares must stay normal floating-point numbers)")
         B.setflags(write=False)
         return B
     b = rd.number(value, "damping")
     if b <= 0:
         raise rd.fail("damping", f"= {b!r} must be > 0 (B = b I must be positive definite)")
+    b = rd.magnitude(value, "damping")
     B = b * np.eye(3)
     B.setflags(write=False)
     return B
 
 
 def read_command(rd: FieldReader, value: Any) -> CommandSpec:
-    """The ``[command]`` table: speed, push and beta, validated."""
+    """The ``[command]`` table: speed, push and beta, validated (each in ``MAGNITUDE_RANGE``)."""
     t = rd.table(value, "command", COMMAND_KEYS)
-    speed = rd.positive(t.get("speed", 1.0), "command.speed")
-    push = rd.positive(t.get("push", 1.0), "command.push")
+    speed = rd.magnitude(t.get("speed", 1.0), "command.speed")
+    push = rd.magnitude(t.get("push", 1.0), "command.push")
     beta_raw = t.get("beta", [1.0, 1.0])
     if not isinstance(beta_raw, list) or len(beta_raw) != 2:
-        raise rd.fail("command.beta", f"must be a list of two positive numbers, got {beta_raw!r}")
-    beta = (rd.positive(beta_raw[0], "command.beta[0]"), rd.positive(beta_raw[1], "command.beta[1]"))
+        raise rd.fail("command.beta", f"must be a list of two positive numbers, got {show(beta_raw)}")
+    why = "weights: only their ratio matters"
+    beta = (rd.magnitude(beta_raw[0], "command.beta[0]", why), rd.magnitude(beta_raw[1], "command.beta[1]", why))
     return CommandSpec(speed, push, beta)
 
 
@@ -257,7 +405,7 @@ def read_contact(rd: FieldReader, value: Any, i: int, mu: float, mobile: Polygon
         raise rd.fail(field, "must be a table")
     kind = rd.required(value, "type", field)
     if kind not in ("A", "B"):
-        raise rd.fail(f"{field}.type", f"= {kind!r}; valid: \"A\" (mobile edge against fixed vertex) or "
+        raise rd.fail(f"{field}.type", f"= {show(kind)}; valid: \"A\" (mobile edge against fixed vertex) or "
                       "\"B\" (mobile vertex against fixed edge)")
     rd.table(value, field, CONTACT_KEYS[kind])
     f = rd.integer(rd.required(value, "fixed", field), f"{field}.fixed")
@@ -282,7 +430,7 @@ def read_contact(rd: FieldReader, value: Any, i: int, mu: float, mobile: Polygon
                           f"(valid: 0..{mobile.n - 1})")
         if not 0 <= fi < nf:
             raise rd.fail(f"{field}.fixed_vertex", f"= {fi}, but fixed[{f}] has {nf} vertices (valid: 0..{nf - 1})")
-    cmu = rd.nonnegative(value["mu"], f"{field}.mu") if "mu" in value else mu
+    cmu = rd.friction(value["mu"], f"{field}.mu") if "mu" in value else mu
     return ContactSpec(kind, mi, f, fi, cmu)
 
 
@@ -292,8 +440,8 @@ def _uncertainty(rd: FieldReader, value: Any, mu: float, contacts: tuple[Contact
     if "mu" in t:
         m = t["mu"]
         if not isinstance(m, list) or len(m) != 2:
-            raise rd.fail("uncertainty.mu", f"must be an interval [lo, hi], got {m!r}")
-        lo, hi = rd.nonnegative(m[0], "uncertainty.mu[0]"), rd.nonnegative(m[1], "uncertainty.mu[1]")
+            raise rd.fail("uncertainty.mu", f"must be an interval [lo, hi], got {show(m)}")
+        lo, hi = rd.friction(m[0], "uncertainty.mu[0]"), rd.friction(m[1], "uncertainty.mu[1]")
         if lo > hi:
             raise rd.fail("uncertainty.mu", f"= [{lo}, {hi}] is reversed; write [lo, hi] with lo <= hi")
         if not lo <= mu <= hi:
@@ -304,6 +452,7 @@ def _uncertainty(rd: FieldReader, value: Any, mu: float, contacts: tuple[Contact
     if angle >= math.pi / 2:
         raise rd.fail("uncertainty.normal_angle", f"= {angle} rad must be below pi/2")
     pos = rd.nonnegative(t.get("position", 0.0), "uncertainty.position")
+    pos = rd.length(pos, "uncertainty.position")
     return Uncertainty(interval, angle, pos)
 
 

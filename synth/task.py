@@ -247,6 +247,7 @@ def make_task(data: dict[str, Any], path: str = "<data>") -> Task:
     head = {k: v for k, v in data.items() if k != "steps"}
     head["goal"] = head.get("start", {})
     base = make_problem(head, path=path)
+    rd.size = base.size  # the steps' goals are bounded like the start (docs/problem-format.md, "Valid ranges")
     default_cmd = base.command
     steps: list[TaskStep] = []
     for k, raw in enumerate(raw_steps):
