@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from .command import Command, SolverInfo
     from .contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
     from .detect import detect_contacts
-    from .errors import IllPosedError, InfeasibleError, ProblemFileError, SolverError, SynthError
+    from .errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
     from .forward import Prediction, Solution, predict
     from .polygon import Polygon
     from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
@@ -40,6 +40,7 @@ _LAZY = {
     "ContactState": "state",
     "IllPosedError": "errors",
     "InfeasibleError": "errors",
+    "InputError": "errors",
     "Margins": "robustness",
     "Polygon": "polygon",
     "Pose": "problem",
@@ -94,6 +95,7 @@ __all__ = [
     "ContactState",
     "IllPosedError",
     "InfeasibleError",
+    "InputError",
     "Margins",
     "Polygon",
     "Pose",

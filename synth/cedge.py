@@ -14,9 +14,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
+from .checks import check_instance, check_number, check_vector
 from .contact import ContactGeometry, face_line
 from .errors import IllPosedError
-from .problem import ContactSpec, Problem
+from .problem import ContactSpec, Problem, check_problem, check_spec
 from .vec3 import Vec3
 
 Array = NDArray[np.float64]
@@ -45,7 +46,11 @@ def c_edge_section(problem: Problem, ci: ContactSpec, cj: ContactSpec, phi: floa
     ``y = -(D_i cos psi_j - D_j cos psi_i) / sin(psi_j - psi_i)``, ``q = rho phi``.
     Otherwise they coincide when ``D_i = D_j`` (parallel normals) or ``D_i = -D_j`` (antiparallel).
     """
-    tol = problem.tol if tol is None else tol
+    check_problem(problem)
+    check_spec(problem, ci, "ci")
+    check_spec(problem, cj, "cj")
+    check_number(phi, "phi")
+    tol = problem.tol if tol is None else check_number(tol, "tol", 0.0)
     ni, Di = face_line(problem.mobile, problem.fixed[ci.fixed], ci.type, ci.mobile_index, ci.fixed_index, phi)
     nj, Dj = face_line(problem.mobile, problem.fixed[cj.fixed], cj.type, cj.mobile_index, cj.fixed_index, phi)
     psi_i, psi_j = math.atan2(ni[1], ni[0]), math.atan2(nj[1], nj[0])
@@ -80,6 +85,10 @@ def c_edge_tangent(gi: ContactGeometry, gj: ContactGeometry, toward: Array, *,
         If the C-face normals are parallel (degenerate C-edge) or ``toward`` is orthogonal to
         the tangent (the goal gives no sense of motion along the C-edge).
     """
+    check_instance(gi, ContactGeometry, "gi")
+    check_instance(gj, ContactGeometry, "gj")
+    toward = check_vector(toward, "toward")
+    check_number(rel_tol, "rel_tol", 0.0, 1.0)
     w = (float(toward[0]), float(toward[1]), float(toward[2]))
     return np.array(c_edge_direction(gi.scalars.n_prime, gj.scalars.n_prime, w, rel_tol=rel_tol))
 

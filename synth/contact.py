@@ -19,8 +19,10 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_choice, check_index, check_instance, check_number, show
+from .errors import InputError
 from .polygon import Polygon
-from .problem import ContactSpec, Pose, Problem
+from .problem import MU_MAX, ContactSpec, Pose, Problem, check_pose, check_problem, check_rho, check_spec
 from .vec3 import Vec3
 
 Array = NDArray[np.float64]
@@ -168,7 +170,9 @@ class ContactGeometry:
 
         ``normalized_normal=True`` builds it from ``n_hat`` as the printed paper does (erratum).
         """
-        m = self.mu if mu is None else mu
+        if sense not in (1, -1) or isinstance(sense, bool):
+            raise InputError(f"sense = {show(sense)}; valid: 1, -1 (the + and - edges of the friction cone)")
+        m = self.mu if mu is None else check_number(mu, "mu", 0.0)
         base = self.n_hat if normalized_normal else self.n_prime
         return _unit(base + sense * m * self.v_f)
 
@@ -193,7 +197,9 @@ class ContactGeometry:
         return float(self.n_prime @ self.e_minus)
 
     def inside_edge(self, tol: float) -> bool:
-        """Whether the contact point lies on its contact edge segment, within ``tol`` [length]."""
+        """Whether the contact point lies on its contact edge segment, within ``tol >= 0`` [length]."""
+        if not (type(tol) is float and 0.0 <= tol < math.inf):
+            check_number(tol, "tol", 0.0)
         slack = tol / self.edge_length
         return -slack <= self.edge_param <= 1.0 + slack
 
@@ -286,6 +292,20 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
     mu : float
         Friction coefficient.
     """
+    check_instance(mobile, Polygon, "mobile")
+    check_instance(fixed, Polygon, "fixed")
+    check_choice(kind, ("A", "B"), "kind")
+    check_index(mobile_index, mobile.n, "mobile_index")
+    check_index(fixed_index, fixed.n, "fixed_index")
+    check_pose(pose)
+    check_rho(rho)
+    check_number(mu, "mu", 0.0, MU_MAX)
+    return _basic_contact(mobile, fixed, kind, mobile_index, fixed_index, pose, rho, mu)
+
+
+def _basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobile_index: int,
+                   fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
+    """:func:`basic_contact` without the argument checks."""
     x, y, phi = pose.x, pose.y, pose.phi
     nx, ny, D, cx, cy, ax, ay, bx, by = _contact_floats(mobile, fixed, kind, mobile_index, fixed_index, x, y, phi)
     dx, dy = bx - ax, by - ay
@@ -300,12 +320,24 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
 
 
 def contact_geometry(problem: Problem, spec: ContactSpec, pose: Pose | None = None) -> ContactGeometry:
-    """Geometry of contact ``spec`` of ``problem`` at ``pose`` (default: the start)."""
-    pose = problem.start if pose is None else pose
-    return basic_contact(problem.mobile, problem.fixed[spec.fixed], spec.type, spec.mobile_index,
-                         spec.fixed_index, pose, problem.rho, spec.mu)
+    """Geometry of contact ``spec`` of ``problem`` at ``pose`` (default: the start).
+
+    Raises :class:`~synth.errors.InputError` for a spec whose features are not in the polygons or a pose
+    that is not finite (cheap checks: this runs at every control step).
+    """
+    if pose is None:
+        pose = problem.start if isinstance(problem, Problem) else check_problem(problem).start
+    if not (type(spec) is ContactSpec and type(pose) is Pose and isinstance(problem, Problem)
+            and spec.fixed < len(problem.fixed) and spec.mobile_index < problem.mobile.n
+            and spec.fixed_index < problem.fixed[spec.fixed].n and math.isfinite(pose.x + pose.y + pose.phi)):
+        check_problem(problem)
+        check_spec(problem, spec)
+        check_pose(pose)
+    return _basic_contact(problem.mobile, problem.fixed[spec.fixed], spec.type, spec.mobile_index,
+                          spec.fixed_index, pose, problem.rho, spec.mu)
 
 
 def contact_geometries(problem: Problem, pose: Pose | None = None) -> list[ContactGeometry]:
     """Geometry of every contact of ``problem`` at ``pose`` (default: the start), in file order."""
+    check_problem(problem)
     return [contact_geometry(problem, s, pose) for s in problem.contacts]

@@ -14,8 +14,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_instance, check_number, show
+from .errors import InputError
 from .polygon import Placement, Polygon, place
-from .problem import ContactSpec, Pose
+from .problem import ContactSpec, Pose, check_pose
 
 Array = NDArray[np.float64]
 
@@ -63,6 +65,13 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
         :func:`synth.polygon.place` of the polygons at ``pose``, if already computed.
     """
     del rho
+    try:
+        ok = (type(pose) is Pose and type(fixed) is tuple and 0.0 <= tol < math.inf and 0.0 <= mu < math.inf
+              and math.isfinite(pose.x + pose.y + pose.phi))
+    except TypeError:
+        ok = False
+    if not ok:
+        _check_arguments(mobile, fixed, pose, tol, mu)
     pl = place(mobile, fixed, pose.x, pose.y, pose.phi) if placement is None else placement
     wv = pl.world
     b_found: list[ContactSpec] = []
@@ -85,3 +94,13 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     b_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
     a_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
     return b_found + a_found
+
+
+def _check_arguments(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol: float, mu: float) -> None:
+    """The checks of :func:`detect_contacts` (only run when its quick test of the arguments fails)."""
+    check_instance(mobile, Polygon, "mobile")
+    if not isinstance(fixed, tuple) or not all(isinstance(f, Polygon) for f in fixed):
+        raise InputError(f"fixed must be a tuple of Polygon, got {type(fixed).__name__} {show(fixed)}")
+    check_pose(pose)
+    check_number(tol, "tol", 0.0)
+    check_number(mu, "mu", 0.0)

@@ -15,6 +15,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_index, check_number, show
+from .errors import InputError
+
 Array = NDArray[np.float64]
 
 
@@ -34,9 +37,16 @@ class Polygon:
     _edges: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        v = np.array(self.vertices, dtype=float)
+        try:
+            v = np.array(self.vertices, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"a polygon needs an (n, 2) vertex array of numbers, got {type(self.vertices).__name__} "
+                             f"{show(self.vertices)}") from None
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise ValueError(f"a polygon needs an (n, 2) vertex array with n >= 3, got shape {v.shape}")
+            raise InputError(f"a polygon needs an (n, 2) vertex array with n >= 3, got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            k = int(np.flatnonzero(~np.isfinite(v).all(axis=1))[0])
+            raise InputError(f"the polygon's vertices must be finite, vertex {k} is {v[k].tolist()}")
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
         e = np.roll(v, -1, axis=0) - v
@@ -88,6 +98,7 @@ class Polygon:
         cache: dict[float, Array] = self.__dict__.setdefault("_segment_bounds", {})
         got = cache.get(tol)
         if got is None:
+            check_number(tol, "tol", 0.0)
             inv_len = self.segment_map[2]
             got = cache[tol] = np.concatenate((np.full(inv_len.shape[0], tol), 0.5 + tol * inv_len))
         return got
@@ -102,13 +113,19 @@ class Polygon:
         """Number of vertices (and of edges)."""
         return int(self.vertices.shape[0])
 
+    def _index(self, k: int) -> int:
+        if type(k) is not int or not 0 <= k < self.vertices.shape[0]:
+            return check_index(k, self.n, "k")
+        return k
+
     def edge(self, k: int) -> tuple[Array, Array]:
-        """End points ``(a, b)`` of edge ``k``, each shape ``(2,)``."""
+        """End points ``(a, b)`` of edge ``k`` (``0 <= k < n``), each shape ``(2,)``."""
+        k = self._index(k)
         return self.vertices[k], self.vertices[(k + 1) % self.n]
 
     def edge_normal(self, k: int) -> Array:
-        """Outward unit normal of edge ``k``: ``(d_y, -d_x) / |d|``, shape ``(2,)``."""
-        d = self._edges[k]
+        """Outward unit normal of edge ``k`` (``0 <= k < n``): ``(d_y, -d_x) / |d|``, shape ``(2,)``."""
+        d = self._edges[self._index(k)]
         return np.array([d[1], -d[0]]) / math.hypot(d[0], d[1])
 
     @property
@@ -159,7 +176,14 @@ class Polygon:
         return math.sqrt(_calipers_max_d2(h.tolist()))
 
     def transformed(self, x: float, y: float, phi: float) -> Array:
-        """Vertices mapped by the pose ``(x, y, phi)``: ``p + R(phi) v``, shape ``(n, 2)``."""
+        """Vertices mapped by the pose ``(x, y, phi)`` (finite numbers): ``p + R(phi) v``, shape ``(n, 2)``."""
+        try:
+            ok = math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)
+        except TypeError:
+            ok = False
+        if not ok:
+            for name, value in (("x", x), ("y", y), ("phi", phi)):
+                check_number(value, name)
         c, s = math.cos(phi), math.sin(phi)
         return self.vertices @ np.array(((c, s), (-s, c))) + np.array((x, y))  # rows: R v
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import reprlib
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Literal
@@ -16,6 +15,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_index, check_instance, check_number, check_vector, is_number, show
 from .errors import InputError
 from .polygon import Polygon
 
@@ -49,81 +49,6 @@ MAX_VERTICES = 10_000
 #: Most mobile-vertex x fixed-vertex pairs: contact detection compares each mobile vertex with each fixed
 #: edge and each fixed vertex with each mobile edge, at every simulation step (about 0.1 s at 1e6).
 MAX_VERTEX_PAIRS = 1_000_000
-
-_SHOW = reprlib.Repr()
-_SHOW.maxlevel, _SHOW.maxlist, _SHOW.maxtuple, _SHOW.maxdict = 4, 8, 8, 8
-_SHOW.maxstring, _SHOW.maxother, _SHOW.maxlong = 60, 60, 40
-
-
-def show(value: Any) -> str:
-    """``repr(value)`` shortened for an error message (deep or long values are elided with ``...``)."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist() if value.size <= 64 else value
-    return _SHOW.repr(value)
-
-
-def is_number(value: Any) -> bool:
-    """Whether ``value`` is a real number (int, float, numpy scalar), booleans excluded."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-
-
-def check_number(value: Any, what: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
-                 why: str = "") -> float:
-    """``value`` as a finite float in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``), else :class:`InputError`
-    naming ``what`` (and ``why``, the reason for the range)."""
-    if not is_number(value):
-        raise InputError(f"{what} must be a number, got {type(value).__name__} {show(value)}")
-    try:
-        x = float(value)
-    except OverflowError:
-        raise InputError(f"{what} = {show(value)} is beyond the floating-point range") from None
-    if not math.isfinite(x):
-        raise InputError(f"{what} = {x!r} must be finite")
-    if x < lo or x > hi or (lo_open and x == lo):
-        if hi < math.inf:
-            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-        else:
-            rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
-        raise InputError(f"{what} = {x!r} is out of range: valid {rng}" + (f" ({why})" if why else ""))
-    return x
-
-
-def check_index(value: Any, n: int, what: str) -> int:
-    """``value`` as an integer index into ``n`` items (``0 .. n - 1``), else :class:`InputError`."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise InputError(f"{what} must be an integer index, got {type(value).__name__} {show(value)}")
-    k = int(value)
-    if not 0 <= k < n:
-        raise InputError(f"{what} = {k} is out of range: valid 0..{n - 1}")
-    return k
-
-
-def check_vector(value: Any, what: str, n: int = 3) -> Array:
-    """``value`` as a finite float array of shape ``(n,)``, else :class:`InputError`."""
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{what} must be {n} numbers, got {show(value)}") from None
-    if v.shape != (n,):
-        raise InputError(f"{what} must have shape ({n},), got shape {v.shape}: {show(value)}")
-    if not np.all(np.isfinite(v)):
-        raise InputError(f"{what} must be finite, got {v.tolist()}")
-    return v
-
-
-def check_choice(value: Any, choices: tuple[Any, ...], what: str) -> Any:
-    """``value`` if it is one of ``choices``, else :class:`InputError` listing them."""
-    if not isinstance(value, (str, type(None), int)) or value not in choices:
-        raise InputError(f"{what} = {show(value)}; valid: {', '.join(repr(c) for c in choices)}")
-    return value
-
-
-def check_instance(value: Any, kind: type, what: str) -> Any:
-    """``value`` if it is a ``kind``, else :class:`InputError`."""
-    if not isinstance(value, kind):
-        raise InputError(f"{what} must be a {kind.__name__}, got {type(value).__name__} {show(value)}")
-    return value
-
 
 def check_pose(pose: Any, what: str = "pose") -> Pose:
     """``pose`` if it is a :class:`Pose` of finite numbers, else :class:`InputError`."""
@@ -330,10 +255,10 @@ class Problem:
         return b if np.allclose(self.damping, b * np.eye(3), rtol=0, atol=1e-15 * b) else None
 
     def with_contacts(self, contacts: tuple[ContactSpec, ...]) -> Problem:
-        """Copy with other contacts (no re-validation of the gaps)."""
+        """Copy with other contacts (their features checked against the polygons; the gaps are not re-validated)."""
         from dataclasses import replace
 
-        return replace(self, contacts=contacts, contacts_detected=False)
+        return replace(self, contacts=check_specs(self, contacts), contacts_detected=False)
 
 
 def is_spd(B: Array) -> bool:
@@ -347,3 +272,28 @@ def is_spd(B: Array) -> bool:
     except np.linalg.LinAlgError:
         return False
     return math.isfinite(float(np.linalg.cond(B))) and float(np.min(np.linalg.eigvalsh(B))) > 0
+
+
+def check_problem(problem: Any, what: str = "problem") -> Problem:
+    """``problem`` if it is a :class:`Problem`, else :class:`InputError` (build one with ``synth.load_problem``)."""
+    if not isinstance(problem, Problem):
+        raise InputError(f"{what} must be a Problem (from synth.load_problem or synth.make_problem), got "
+                         f"{type(problem).__name__} {show(problem)}")
+    return problem
+
+
+def check_spec(problem: Problem, spec: Any, what: str = "spec") -> ContactSpec:
+    """``spec`` if it is a :class:`ContactSpec` whose features exist in ``problem``'s polygons, else
+    :class:`InputError` naming the index that is out of range."""
+    check_instance(spec, ContactSpec, what)
+    check_index(spec.fixed, len(problem.fixed), f"{what}.fixed")
+    check_index(spec.mobile_index, problem.mobile.n, f"{what}.mobile_index")
+    check_index(spec.fixed_index, problem.fixed[spec.fixed].n, f"{what}.fixed_index")
+    return spec
+
+
+def check_specs(problem: Problem, specs: Any, what: str = "contacts") -> tuple[ContactSpec, ...]:
+    """``specs`` as a tuple of :func:`check_spec`-valid contacts of ``problem``."""
+    if not isinstance(specs, (tuple, list)):
+        raise InputError(f"{what} must be a tuple of ContactSpec, got {type(specs).__name__} {show(specs)}")
+    return tuple(check_spec(problem, c, f"{what}[{k}]") for k, c in enumerate(specs))

@@ -7,12 +7,14 @@ bad value and what would be valid.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .checks import is_number, show
 from .contact import contact_geometry
 from .detect import detect_contacts
 from .errors import ProblemFileError
@@ -31,9 +33,7 @@ from .problem import (
     Pose,
     Problem,
     Uncertainty,
-    is_number,
     is_spd,
-    show,
 )
 
 #: Largest problem or task file read [bytes]; a polygon of MAX_VERTICES vertices takes about 0.5 MB.
@@ -216,6 +216,9 @@ def load_problem(path: str | Path) -> Problem:
 def read_toml(path: str | Path) -> dict[str, Any]:
     """The parsed TOML document at ``path``; a missing, unreadable, oversized or malformed file raises
     :class:`ProblemFileError`. A UTF-8 byte-order mark is accepted."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ProblemFileError(show(path), "", f"the path must be a string or a path-like object, got "
+                               f"{type(path).__name__}")
     p = str(path)
     try:
         f = Path(path)

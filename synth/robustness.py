@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_vector
 from .command import desired_modes, desired_velocity, sliding_sense
 from .forward import predict
 from .problem import Problem
@@ -232,6 +233,7 @@ def margins(problem: Problem, v_c: Array) -> Margins:
     The intended modes are those of the desired motion (Props. 5 and 7) toward the goal.
     """
     state = contact_state(problem)
+    v_c = check_vector(v_c, "v_c")
     v_t = desired_velocity(state.contacts, problem.p1, problem.p2, problem.command.speed, tol=problem.tol)
     return margins_from_state(state, np.asarray(v_c, dtype=float), desired_modes(state.contacts, v_t),
                               size=problem.size)

@@ -24,17 +24,21 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_choice, check_count, check_instance, check_number, check_vector
 from .closed_form import closed_form_from_state
 from .contact import contact_geometry, gap_and_normal
 from .detect import detect_contacts
-from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
+from .errors import IllPosedError, InfeasibleError, InputError, SolverError, SynthError
 from .forward import predict
 from .polygon import Placement, deepest_inside, place
-from .problem import ContactSpec, Pose, Problem, Uncertainty
+from .problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
 from .progress import Progress
 from .state import ContactState
 
 Array = NDArray[np.float64]
+
+#: Most control steps of one simulation (``max_steps``).
+MAX_STEPS = 10**8
 
 StopReason = Literal["goal", "contact", "lost-contact", "jammed", "step-limit", "no-solution", "ill-posed"]
 
@@ -233,10 +237,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         Stop (reason ``contact``) at the first control step where a contact other than the desired
         ones is detected, e.g. at the end of a free motion (``problem`` without contacts).
     """
-    if method not in ("closed-form", "qp", "constant"):
-        raise ValueError(f"method must be 'closed-form', 'qp' or 'constant', got {method!r}")
-    if method == "constant" and v_c is None:
-        raise ValueError("method='constant' needs v_c")
+    _check_arguments(problem, method, v_c, dt, max_steps, goal_tol, ambiguity, start, plant, uncertainty)
     if method == "qp":
         from .synthesis import synthesize_from_state
     model = problem
@@ -372,6 +373,31 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     final = Pose.from_generalized(p, problem.rho)
     return SimulationResult(reason, message, steps, final, float(np.linalg.norm(p2 - p)), max_pen, n_amb, method,
                             size)
+
+
+def _check_arguments(problem: Problem, method: str, v_c: Array | None, dt: float | None, max_steps: int | None,
+                     goal_tol: float | None, ambiguity: str, start: Pose | None, plant: Problem | None,
+                     uncertainty: Uncertainty | None) -> None:
+    """The argument checks of :func:`simulate` (InputError naming the argument)."""
+    check_problem(problem)
+    check_choice(method, ("closed-form", "qp", "constant"), "method")
+    if method == "constant" and v_c is None:
+        raise InputError("method='constant' needs v_c, the constant command (v_x, v_y, v_q)")
+    if v_c is not None:
+        check_vector(v_c, "v_c")
+    if dt is not None:
+        check_number(dt, "dt", 0.0, lo_open=True, why="the control period [s]")
+    if max_steps is not None:
+        check_count(max_steps, "max_steps", 1, MAX_STEPS)
+    if goal_tol is not None:
+        check_number(goal_tol, "goal_tol", 0.0, lo_open=True, why="a length")
+    check_choice(ambiguity, ("pessimistic", "desired"), "ambiguity")
+    if start is not None:
+        check_pose(start, "start")
+    if plant is not None:
+        check_problem(plant, "plant")
+    if uncertainty is not None:
+        check_instance(uncertainty, Uncertainty, "uncertainty")
 
 
 def simulate_safely(problem: Problem, method: str, **kw: Any) -> SimulationResult:

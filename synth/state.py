@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .contact import ContactGeometry, contact_geometry
-from .problem import ContactSpec, Pose, Problem
+from .problem import ContactSpec, Pose, Problem, check_pose, check_problem, check_specs
 
 Array = NDArray[np.float64]
 
@@ -80,7 +80,8 @@ def contact_state(problem: Problem, pose: Pose | None = None,
                   contacts: tuple[ContactSpec, ...] | None = None) -> ContactState:
     """The :class:`ContactState` of ``problem`` at ``pose`` (default: the start) with ``contacts``
     (default: the problem's contacts)."""
-    pose = problem.start if pose is None else pose
-    specs = problem.contacts if contacts is None else contacts
+    check_problem(problem)
+    pose = problem.start if pose is None else check_pose(pose)
+    specs = problem.contacts if contacts is None else check_specs(problem, contacts)
     gs = tuple(contact_geometry(problem, s, pose) for s in specs)
     return ContactState(gs, problem.damping, pose, problem.rho)

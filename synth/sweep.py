@@ -18,7 +18,6 @@ import csv
 import json
 import math
 import os
-import tomllib
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ProblemFileError
+from .checks import MAX_PROCESSES, check_count, check_number, show
+from .errors import InputError
 from .plant import default_start_error, draw_plant
 from .problem import Problem
 from .progress import Progress
@@ -37,6 +37,9 @@ from .task import Task, TaskResult, is_task_data, make_task, run_task
 #: Default scales of the uncertainty set (and of the start error).
 DEFAULT_SCALES = (0.25, 0.5, 1.0, 1.5, 2.0)
 METHODS = ("closed-form", "qp")
+#: Most samples of one sweep: its 95% intervals are then within +-0.3%, and every sample's seed and rows are
+#: kept in memory.
+MAX_SAMPLES = 100_000
 #: The goal tolerance of a run is ``1e-3 size + GOAL_SLACK * d``, ``d`` the model-plant goal offset
 #: (:func:`synth.plant.goal_offset`): the controller steers toward the model's goal along the plant's
 #: C-face and settles near, not exactly at, the plant's nearest configuration.
@@ -62,17 +65,10 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 def load_source(path: str | Path) -> Problem | Task:
     """Load a problem file or a task file (a file with ``[[steps]]``)."""
-    from .problem_file import make_problem
+    from .problem_file import make_problem, read_toml
 
     p = str(path)
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ProblemFileError(p, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemFileError(p, "", f"cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(p, "", f"is not valid TOML: {exc}") from None
+    data = read_toml(path)  # the problem files' reader: the same errors (missing, unreadable, not TOML, ...)
     return make_task(data, path=p) if is_task_data(data) else make_problem(data, path=p)
 
 
@@ -300,11 +296,25 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
     progress : bool
         Progress bar on stderr.
     """
-    if samples < 1:
-        raise ValueError(f"samples must be >= 1, got {samples}")
-    for m in methods:
-        if m not in METHODS:
-            raise ValueError(f"unknown method {m!r}; valid: {', '.join(METHODS)}")
+    if not isinstance(source, (Problem, Task)):
+        raise InputError(f"source must be a Problem or a Task (see load_source), got {type(source).__name__}")
+    check_count(samples, "samples", 1, MAX_SAMPLES)
+    check_count(seed, "seed", 0)
+    if workers is not None:
+        check_count(workers, "workers", 1, MAX_PROCESSES)
+    if (isinstance(methods, str) or not methods or len(set(methods)) != len(methods)
+            or any(m not in METHODS for m in methods)):
+        raise InputError(f"methods = {show(methods)}; valid: one or both of {', '.join(METHODS)}, each once")
+    if dt is not None:
+        check_number(dt, "dt", 0.0, lo_open=True, why="the control period [s]")
+    if isinstance(scales, str) or not isinstance(scales, Sequence) or not scales:
+        raise InputError(f"scales = {show(scales)}; valid: one or more numbers in (0, 1000]")
+    for k, x in enumerate(scales):
+        check_number(x, f"scales[{k}]", 0.0, 1e3, lo_open=True, why="a factor on the uncertainty set")
+    if start_error is not None and (isinstance(start_error, str) or len(start_error) != 3):
+        raise InputError(f"start_error = {show(start_error)}; valid: three numbers (dx, dy, dphi) >= 0")
+    for k, x in enumerate(() if start_error is None else start_error):
+        check_number(x, f"start_error[{k}]", 0.0)
     specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
     label = f"sweep {source.name}"
     results: list[list[dict[str, Any]] | None] = [None] * samples

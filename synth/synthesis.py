@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import vec3
+from .checks import check_number
 from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
 from .errors import IllPosedError, InfeasibleError, SolverError
 from .forward import predict as _forward_predict
@@ -408,6 +409,9 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
     IllPosedError, InfeasibleError, SolverError
     """
     state = contact_state(problem, pose, contacts)
+    check_number(force_weight, "force_weight", 0.0, lo_open=True)
+    check_number(force_margin, "force_margin", 0.0, 1.0, why="a fraction of the target normal force")
+    check_number(slide_margin, "slide_margin", 0.0, 1.0, why="a fraction of the nominal sliding speed")
     if not 1 <= len(state.contacts) <= 2:
         raise IllPosedError(f"{problem.path}: the synthesizer needs one or two contacts, this situation has "
                             f"{len(state.contacts)}")

@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .checks import check_choice
 from .contact import contact_geometry
 from .detect import detect_contacts
 from .errors import ProblemFileError, SynthError
@@ -382,8 +383,7 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
     ``until = "contact"``). A step succeeds when the simulator stops for the step's ``until``
     event (``goal``, ``contact``, ``lost-contact``). The run stops at the first failed step.
     """
-    if method not in ("closed-form", "qp"):
-        raise ValueError(f"method must be 'closed-form' or 'qp', got {method!r}")
+    check_choice(method, ("closed-form", "qp"), "method")
     world_task = task if plant is None else plant
     if uncertainty is None and robust and method == "qp":
         uncertainty = task.uncertainty
