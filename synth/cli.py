@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -264,16 +265,109 @@ def _triple_arg(text: str) -> Any:
 
 
 def _scales_arg(text: str) -> Any:
-    """Parse ``--scales 0.5,1,2`` (an argparse type): positive finite numbers."""
+    """Parse ``--scales 0.5,1,2`` (an argparse type): numbers in (0, 1000]."""
     import math
 
     try:
         parts = [float(x) for x in text.split(",")]
     except ValueError:
         parts = []
-    if not parts or not all(math.isfinite(x) and x > 0 for x in parts):
-        raise argparse.ArgumentTypeError(f"must be positive numbers separated by commas, got {text!r}")
+    if not parts or not all(math.isfinite(x) and 0 < x <= 1e3 for x in parts):
+        raise argparse.ArgumentTypeError(f"must be numbers in (0, 1000] separated by commas, got {text!r}")
     return tuple(parts)
+
+
+def _velocity_text_arg(text: str) -> str:
+    """Check ``--velocity VX,VY,VQ`` and keep it as text (an argparse type; ``cmd_simulate`` parses it)."""
+    _velocity_arg(text)
+    return text
+
+
+def _dt_arg(text: str) -> float:
+    """Parse ``--dt`` (an argparse type): a finite control period > 0 [s]."""
+    import math
+
+    try:
+        dt = float(text)
+    except ValueError:
+        dt = math.nan
+    if not (math.isfinite(dt) and dt > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite control period > 0 [s], got {text!r}")
+    return dt
+
+
+def _count_arg(lo: int, hi: int | None, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]`` (no upper bound when ``hi`` is None)."""
+
+    def parse(text: str) -> int:
+        try:
+            k = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer ({what}), got {text!r}") from None
+        if k < lo or (hi is not None and k > hi):
+            valid = f"{lo}..{hi}" if hi is not None else f">= {lo}"
+            raise argparse.ArgumentTypeError(f"{k} is out of range: valid {valid} ({what})")
+        return k
+
+    return parse
+
+
+def _samples_arg(text: str) -> int:
+    """Parse ``--samples`` (an argparse type): 1 to ``synth.sweep.MAX_SAMPLES``."""
+    from .sweep import MAX_SAMPLES
+
+    return _count_arg(1, MAX_SAMPLES, "the number of sampled worlds; beyond it the 95% intervals are within "
+                      "+-0.3%")(text)
+
+
+def _max_steps_arg(text: str) -> int:
+    """Parse ``--max-steps`` (an argparse type): 1 to ``synth.simulation.MAX_STEPS``."""
+    from .simulation import MAX_STEPS
+
+    return _count_arg(1, MAX_STEPS, "control steps")(text)
+
+
+def _processes_arg(text: str) -> int:
+    """Parse ``--workers`` / ``--jobs`` (an argparse type): 1 to ``synth.checks.MAX_PROCESSES``."""
+    from .checks import MAX_PROCESSES
+
+    return _count_arg(1, MAX_PROCESSES, "worker processes")(text)
+
+
+def _methods_arg(text: str) -> str:
+    """Check ``--methods closed-form,qp`` (an argparse type): one or both methods, each once; returned as
+    comma-separated text without spaces."""
+    valid = ("closed-form", "qp")
+    parts = [m.strip() for m in text.split(",")]
+    if not text.strip() or any(m not in valid for m in parts) or len(set(parts)) != len(parts):
+        raise argparse.ArgumentTypeError(f"must be one or both of {', '.join(valid)}, comma-separated, each once, "
+                                         f"got {text!r}")
+    return ",".join(parts)
+
+
+#: A Dask scheduler address: ``[tcp|tls|ucx|ws|wss://]host[:port]``, host a name, an IPv4 or a bracketed IPv6.
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_-]+(?:\.[A-Za-z0-9_-]+)*)"
+                      r"(?::(?P<port>[0-9]{1,5}))?/?$")
+
+
+def _scheduler_arg(text: str) -> str:
+    """Check ``--scheduler ADDRESS`` (an argparse type): the syntax of a Dask scheduler address (whether it can be
+    reached is found out when connecting)."""
+    m = _ADDRESS.match(text)
+    if m is None or (m.group("port") is not None and not 1 <= int(m.group("port")) <= 65535):
+        raise argparse.ArgumentTypeError(f"must be a scheduler address such as tcp://127.0.0.1:8786 or "
+                                         f"host:8786 (port 1..65535), got {text!r}")
+    return text
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that reads ``-1,0,0`` (a negative first component) as a value, not as an option."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse treats an argument that starts with "-" as an option unless this pattern matches it; synth has no
+        # option that starts with a digit, so "-1", "-.5,0,0" and "-inf,0,0" are values (a vector's type then checks it)
+        self._negative_number_matcher = re.compile(r"^-(?:[0-9]|\.[0-9]|inf|nan)", re.IGNORECASE)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -341,7 +435,7 @@ def cmd_task(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``synth``."""
-    p = argparse.ArgumentParser(prog="synth", description="Velocity commands for compliant planar "
+    p = _Parser(prog="synth", description="Velocity commands for compliant planar "
                                 "motions with friction (Rosell, Basañez, Suárez), checked by an exact forward model.")
     p.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -360,8 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("predict", help="every motion the forward model admits for a commanded velocity",
                        description="Run the exact forward model at the start: every quasi-static motion (velocity, "
-                       "contact modes and forces) for the commanded velocity. Write a negative first component "
-                       "as --velocity=-1,0,0.")
+                       "contact modes and forces) for the commanded velocity.")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--velocity", required=True, type=_velocity_arg, metavar="VX,VY,VQ",
                    help="commanded velocity (v_x, v_y, v_q = rho omega) [length/s]")
@@ -391,9 +484,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "model as the plant. Exit code 0 when the goal is reached, 3 otherwise.")
     s.add_argument("file", metavar="FILE")
     s.add_argument("--method", choices=["closed-form", "qp"], default="qp")
-    s.add_argument("--velocity", default=None, metavar="VX,VY,VQ", help="a constant command instead")
-    s.add_argument("--dt", type=float, default=None, help="control period [s] (default 0.01 size/speed)")
-    s.add_argument("--max-steps", type=int, default=None)
+    s.add_argument("--velocity", default=None, type=_velocity_text_arg, metavar="VX,VY,VQ",
+                   help="a constant command instead")
+    s.add_argument("--dt", type=_dt_arg, default=None, help="control period [s] (default 0.01 size/speed)")
+    s.add_argument("--max-steps", type=_max_steps_arg, default=None)
     s.add_argument("--solver", default=None)
     s.add_argument("--nominal", action="store_true", help="qp: ignore [uncertainty]")
     s.add_argument("--ambiguity", choices=["pessimistic", "desired"], default="pessimistic",
@@ -410,7 +504,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "with errors are reported, not fatal; exit code 1 if a file did not load.")
     s.add_argument("files", nargs="+", metavar="FILE", help="problem files (TOML)")
     s.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
-    s.add_argument("--jobs", type=int, default=None, metavar="N", help="worker processes (default: the CPUs)")
+    s.add_argument("--jobs", type=_processes_arg, default=None, metavar="N",
+                   help="worker processes (default: the CPUs)")
     s.add_argument("--solver", default=None, help="qpsolvers backend of the QP (default daqp)")
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     s.set_defaults(func=cmd_compare)
@@ -421,16 +516,20 @@ def build_parser() -> argparse.ArgumentParser:
                        "form and the robust QP in each, and report success rates with Wilson 95% intervals, margin "
                        "distributions, a CSV and plots (docs/sweep.md). FILE is a problem or a task file.")
     s.add_argument("file", metavar="FILE")
-    s.add_argument("--samples", type=int, default=100, help="number of sampled worlds (default 100)")
-    s.add_argument("--seed", type=int, default=0, help="root seed; the same seed gives the same CSV (default 0)")
-    s.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed scheduler")
+    s.add_argument("--samples", type=_samples_arg, default=100,
+                   help="number of sampled worlds, 1 to 100000 (default 100)")
+    s.add_argument("--seed", type=_count_arg(0, None, "a root seed"), default=0,
+                   help="root seed >= 0; the same seed gives the same CSV (default 0)")
+    s.add_argument("--workers", type=_processes_arg, default=None, help="local worker processes (default: all cores)")
+    s.add_argument("--scheduler", type=_scheduler_arg, default=None, metavar="ADDRESS",
+                   help="run on a Dask distributed scheduler (tcp://host:port)")
     s.add_argument("--scales", type=_scales_arg, default=(0.25, 0.5, 1.0, 1.5, 2.0), metavar="S1,S2,...",
                    help="scales of the uncertainty set, cycled over the samples (default 0.25,0.5,1,1.5,2)")
     s.add_argument("--start-error", type=_triple_arg, default=None, metavar="DX,DY,DPHI",
                    help="start-pose error bounds at scale 1 (default: position,position,normal_angle)")
-    s.add_argument("--methods", default="closed-form,qp", help="comma-separated: closed-form, qp")
-    s.add_argument("--dt", type=float, default=None, help="control period [s] (default: the simulator's)")
+    s.add_argument("--methods", type=_methods_arg, default="closed-form,qp",
+                   help="comma-separated: closed-form, qp (each once)")
+    s.add_argument("--dt", type=_dt_arg, default=None, help="control period [s] (default: the simulator's)")
     s.add_argument("--out", default=None, metavar="DIR", help="write samples.csv, summary.json and plots here")
     s.add_argument("--json", action="store_true", help="print the JSON summary")
     s.set_defaults(func=cmd_sweep)
@@ -441,7 +540,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", metavar="FILE")
     s.add_argument("--method", choices=["closed-form", "qp"], default="qp")
     s.add_argument("--nominal", action="store_true", help="QP: ignore [uncertainty] (nominal commands)")
-    s.add_argument("--dt", type=float, default=None)
+    s.add_argument("--dt", type=_dt_arg, default=None, help="control period [s]")
     s.add_argument("--solver", default=None)
     s.add_argument("--out", default=None, metavar="DIR", help="write the trajectory CSV and a picture here")
     s.add_argument("--json", action="store_true")

@@ -17,7 +17,10 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -318,3 +321,148 @@ def test_input_error_is_exported() -> None:
     """InputError is part of the public API, in the sorted __all__, and is a SynthError and a ValueError."""
     assert "InputError" in synth.__all__ and synth.__all__ == sorted(synth.__all__)
     assert issubclass(synth.InputError, synth.SynthError) and issubclass(synth.InputError, ValueError)
+
+
+# ---------------------------------------------------------------- the command line
+
+
+def run_cli(args: list[str]) -> subprocess.CompletedProcess[str]:
+    """``python -m synth ARGS`` with a time limit (a hang guard, not a speed assertion)."""
+    return subprocess.run([sys.executable, "-m", "synth", *args], capture_output=True, text=True, cwd=ROOT,
+                          timeout=TIMEOUT)
+
+
+def _file_cases() -> list[tuple[str, list[str], str, int]]:
+    """(id, argv, regex of the error line, exit code) for every bad problem and task file."""
+    from .test_problem_file import BAD_CASES
+    from .test_task import BAD_FILES
+
+    cases = []
+    for path in sorted((ROOT / "tests" / "bad_problems").glob("*.toml")):
+        field = BAD_CASES[path.stem][0]
+        where = re.escape(str(path)) + (": " + re.escape(field) if field else "")
+        cases.append((f"problem:{path.stem}", ["check", str(path)], rf"^error: {where}[ :]", 1))
+    for path in sorted((ROOT / "tests" / "bad_tasks").glob("*.toml")):
+        field = BAD_FILES[path.name][0]
+        cases.append((f"task:{path.stem}", ["task", str(path), "--method", "closed-form"],
+                      rf"^error: {re.escape(str(path))}: {re.escape(field)}[ :]", 1))
+    return cases
+
+
+B = str(BOX)
+OUT = str(ROOT / "tests" / "no-such-dir" / "out")  # never created: every invocation fails before writing
+#: (id, argv, regex the error line must match, exit code): 2 for usage errors (argparse), 1 for bad input.
+BAD_INVOCATIONS: list[tuple[str, list[str], str, int]] = [
+    ("sweep-seed-negative", ["sweep", B, "--seed", "-1"], r"argument --seed: -1 is out of range: valid >= 0", 2),
+    ("sweep-seed-text", ["sweep", B, "--seed", "abc"], r"argument --seed: must be an integer", 2),
+    ("sweep-methods-unknown", ["sweep", B, "--methods", "foo"], r"argument --methods: must be one or both of", 2),
+    ("sweep-methods-empty", ["sweep", B, "--methods", ""], r"argument --methods: .* got ''", 2),
+    ("sweep-methods-repeated", ["sweep", B, "--methods", "closed-form,closed-form"], r"argument --methods: .*each once",
+     2),
+    ("sweep-dt-zero", ["sweep", B, "--dt", "0"], r"argument --dt: must be a finite control period > 0", 2),
+    ("sweep-dt-nan", ["sweep", B, "--dt", "nan"], r"argument --dt: must be a finite control period > 0", 2),
+    ("sweep-samples-zero", ["sweep", B, "--samples", "0"], r"argument --samples: 0 is out of range: valid 1\.\.100000",
+     2),
+    ("sweep-samples-1e12", ["sweep", B, "--samples", "1000000000000"], r"argument --samples: 1000000000000 is out",
+     2),
+    ("sweep-samples-float", ["sweep", B, "--samples", "1e3"], r"argument --samples: must be an integer", 2),
+    ("sweep-workers-zero", ["sweep", B, "--workers", "0"], r"argument --workers: 0 is out of range: valid 1\.\.256", 2),
+    ("sweep-workers-huge", ["sweep", B, "--workers", "100000"], r"argument --workers: 100000 is out of range", 2),
+    ("sweep-scheduler-words", ["sweep", B, "--scheduler", "not an address"], r"argument --scheduler: must be a schedu",
+     2),
+    ("sweep-scheduler-port", ["sweep", B, "--scheduler", "tcp://127.0.0.1:99999"], r"argument --scheduler: .*65535",
+     2),
+    ("sweep-scheduler-scheme", ["sweep", B, "--scheduler", "http://host:8786"], r"argument --scheduler", 2),
+    ("sweep-scales-zero", ["sweep", B, "--scales", "0,1"], r"argument --scales: must be numbers in \(0, 1000\]", 2),
+    ("sweep-scales-huge", ["sweep", B, "--scales", "1e9"], r"argument --scales", 2),
+    ("sweep-start-error-negative", ["sweep", B, "--start-error", "-1,0,0"], r"argument --start-error: must be three",
+     2),
+    ("sweep-missing-file", ["sweep", "no-such-file.toml"], r"^error: no-such-file\.toml: file not found", 1),
+    ("simulate-dt-zero", ["simulate", B, "--dt", "0"], r"argument --dt: must be a finite control period > 0", 2),
+    ("simulate-dt-negative", ["simulate", B, "--dt", "-1"], r"argument --dt: .* got '-1'", 2),
+    ("simulate-dt-nan", ["simulate", B, "--dt", "nan"], r"argument --dt: .* got 'nan'", 2),
+    ("simulate-dt-inf", ["simulate", B, "--dt", "inf"], r"argument --dt: .* got 'inf'", 2),
+    ("simulate-max-steps-negative", ["simulate", B, "--max-steps", "-5"], r"argument --max-steps: -5 is out of range",
+     2),
+    ("simulate-max-steps-zero", ["simulate", B, "--max-steps", "0"], r"argument --max-steps: 0 is out of range", 2),
+    ("simulate-velocity-short", ["simulate", B, "--velocity", "1,2"], r"argument --velocity: --velocity must be three",
+     2),
+    ("simulate-velocity-nan", ["simulate", B, "--velocity", "nan,0,0"], r"argument --velocity: .*finite", 2),
+    ("simulate-velocity-minus-inf", ["simulate", B, "--velocity", "-inf,0,0"], r"argument --velocity: .*finite", 2),
+    ("simulate-method-bogus", ["simulate", B, "--method", "bogus"], r"argument --method: invalid choice: 'bogus'", 2),
+    ("simulate-format-xml", ["simulate", B, "--format", "xml"], r"argument --format: invalid choice", 2),
+    ("simulate-ambiguity", ["simulate", B, "--ambiguity", "lucky"], r"argument --ambiguity: invalid choice", 2),
+    ("simulate-bad-file", ["simulate", str(ROOT / "tests" / "bad_problems" / "goal-x-huge.toml")],
+     r"^error: .*goal-x-huge\.toml: goal\.x = 1e\+308 is out of range", 1),
+    ("compare-jobs-zero", ["compare", B, "--out", OUT, "--jobs", "0"], r"argument --jobs: 0 is out of range", 2),
+    ("compare-no-out", ["compare", B], r"the following arguments are required: --out", 2),
+    ("predict-no-velocity", ["predict", B], r"the following arguments are required: --velocity", 2),
+    ("predict-velocity-text", ["predict", B, "--velocity", "a,b,c"], r"argument --velocity: --velocity must be three",
+     2),
+    ("predict-velocity-minus-nan", ["predict", B, "--velocity", "-nan,0,0"], r"argument --velocity: .*finite", 2),
+    ("task-dt-zero", ["task", str(TASK), "--dt", "0"], r"argument --dt: must be a finite control period > 0", 2),
+    ("task-method-bogus", ["task", str(TASK), "--method", "bogus"], r"argument --method: invalid choice", 2),
+    ("task-on-a-problem", ["task", B], r"^error: .*box-on-table\.toml: goal: a task has no top-level goal", 1),
+    ("command-method-bogus", ["command", B, "--method", "bogus"], r"argument --method: invalid choice", 2),
+    ("command-solver-bogus", ["command", B, "--solver", "nope"], r"^error: .*nope", 1),
+    ("check-no-files", ["check"], r"the following arguments are required: FILE", 2),
+    ("check-missing-file", ["check", "no-such-file.toml"], r"^error: no-such-file\.toml: file not found", 1),
+    ("check-directory", ["check", str(ROOT / "problems")], r"^error: .*problems: is not a regular file", 1),
+    ("check-device", ["check", "/dev/null"], r"^error: /dev/null: is not a regular file", 1),
+    ("geometry-two-files", ["geometry", B, B], r"unrecognized arguments: .*box-on-table\.toml", 2),
+    ("unknown-command", ["frobnicate"], r"argument COMMAND: invalid choice: 'frobnicate'", 2),
+    ("unknown-option", ["--nonsense"], r"unrecognized arguments: --nonsense", 2),
+]
+
+CLI_CASES = _file_cases() + BAD_INVOCATIONS
+
+
+@pytest.fixture(scope="module")
+def cli_results() -> dict[str, subprocess.CompletedProcess[str] | str]:
+    """Every command-line case, run two at a time (the machine has two cores); a case that times out maps to
+    the timeout's message."""
+
+    def one(case: tuple[str, list[str], str, int]) -> subprocess.CompletedProcess[str] | str:
+        try:
+            return run_cli(case[1])
+        except subprocess.TimeoutExpired:
+            return f"no answer within {TIMEOUT} s"
+
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        return dict(zip((c[0] for c in CLI_CASES), ex.map(one, CLI_CASES), strict=True))
+
+
+def test_enough_bad_files_and_invocations() -> None:
+    """At least 100 bad problem and task files, each saying in its first line what is wrong, and 40 bad command
+    lines."""
+    files = [*sorted((ROOT / "tests" / "bad_problems").glob("*.toml")),
+             *sorted((ROOT / "tests" / "bad_tasks").glob("*.toml"))]
+    assert len(files) >= 100 and len(BAD_INVOCATIONS) >= 40
+    for path in files:
+        first = path.read_bytes().removeprefix(b"\xef\xbb\xbf").split(b"\n", 1)[0]
+        assert first.startswith(b"# Invalid on purpose"), path.name
+
+
+@pytest.mark.parametrize(("name", "argv", "pattern", "code"), CLI_CASES, ids=[c[0] for c in CLI_CASES])
+def test_bad_command_line_fails_cleanly(name: str, argv: list[str], pattern: str, code: int,
+                                        cli_results: dict[str, subprocess.CompletedProcess[str] | str]) -> None:
+    """Exit 1 (bad input) or 2 (usage), one error line naming the file (and field) or the option, no traceback,
+    within the time limit."""
+    out = cli_results[name]
+    assert not isinstance(out, str), out
+    assert "Traceback" not in out.stderr + out.stdout
+    assert out.returncode == code, out.stderr
+    errors = [ln for ln in out.stderr.splitlines() if ln.startswith("error: ") or ": error: " in ln]
+    assert len(errors) == 1, out.stderr
+    line = errors[0][errors[0].index("error: "):]  # argparse puts "synth COMMAND: " in front
+    assert re.search(pattern, line), errors[0]
+
+
+@pytest.mark.parametrize("args", [["predict", B, "--velocity", "-1,0,0", "--json"],
+                                  ["predict", B, "--velocity", "-.5,-1e-3,0"],
+                                  ["simulate", B, "--velocity", "-1,0,0", "--max-steps", "2"]])
+def test_negative_vectors_are_values_not_options(args: list[str]) -> None:
+    """`--velocity -1,0,0` is read as the vector (argparse would take it for an option)."""
+    out = run_cli(args)
+    assert out.returncode in (0, 3), out.stderr
+    assert "Traceback" not in out.stderr

@@ -85,3 +85,35 @@ def test_missing_file_is_reported_without_traceback():
     """A missing problem file exits non-zero with 'file not found'."""
     p = run("command", "nope.toml", ok=False)
     assert p.returncode != 0 and "file not found" in p.stderr
+
+
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:8786", "localhost:8786", "tls://sched.example.org:8786",
+                                     "[::1]:8786", "tcp://[::1]:8786", "scheduler", "ucx://10.0.0.2:13337"])
+def test_scheduler_addresses_of_every_form_are_accepted(address: str) -> None:
+    """`--scheduler` accepts Dask addresses with or without a protocol and a port, IPv4, IPv6 and host names."""
+    from synth.cli import build_parser
+
+    args = build_parser().parse_args(["sweep", BOX, "--scheduler", address])
+    assert args.scheduler == address
+
+
+def test_methods_are_checked_and_normalized() -> None:
+    """`--methods` keeps the order given, without spaces; the default runs both methods."""
+    from synth.cli import build_parser
+
+    p = build_parser()
+    assert p.parse_args(["sweep", BOX, "--methods", "qp, closed-form"]).methods == "qp,closed-form"
+    assert p.parse_args(["sweep", BOX]).methods == "closed-form,qp"
+
+
+def test_negative_numbers_parse_as_values_of_every_vector_option() -> None:
+    """`--velocity -1,0,0` and `--start-error` values starting with '-' are values, not option names, so the types
+    check them (`--start-error -1,0,0` is then refused for the negative bound, not as an unknown option)."""
+    from synth.cli import build_parser
+
+    p = build_parser()
+    assert np.array_equal(p.parse_args(["predict", BOX, "--velocity", "-1,0,-0.5"]).velocity, [-1.0, 0.0, -0.5])
+    assert p.parse_args(["simulate", BOX, "--velocity", "-1e-3,2,0"]).velocity == "-1e-3,2,0"
+    with pytest.raises(SystemExit) as info:
+        p.parse_args(["sweep", BOX, "--start-error", "-1,0,0"])
+    assert info.value.code == 2

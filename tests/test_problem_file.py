@@ -72,6 +72,87 @@ BAD_CASES: dict[str, tuple[str | None, str]] = {
     "uncertainty-mu-excludes-contact-mu": ("uncertainty.mu", r"= \[0\.2, 0\.4\] excludes contacts\[0\]\.mu = 0\.6"),
     "uncertainty-normal-angle-too-large": ("uncertainty.normal_angle", r"= 2\.0 rad must be below pi/2"),
     "invalid-toml-syntax": (None, r"is not valid TOML: .*line 4"),
+    # valid ranges, malformed values and documents (docs/problem-format.md, "Valid ranges")
+    "mu-huge-integer": ("mu", r"= an integer of 401 digits is beyond the floating-point range"),
+    "mu-too-large": ("mu", r"= 1e\+308 is out of range: valid \[0, 1000\]"),
+    "mu-inf": ("mu", r"= inf must be finite"),
+    "mu-boolean": ("mu", r"must be a number, got bool True"),
+    "mu-nested-list": ("mu", r"must be a number, got list \[\[\[\["),
+    "contact-mu-too-large": ("contacts[0].mu", r"= 5000\.0 is out of range: valid \[0, 1000\]"),
+    "contact-mu-negative": ("contacts[0].mu", r"= -0\.2 must be >= 0"),
+    "goal-x-huge": ("goal.x",
+                    r"= 1e\+308 is out of range: \|x\| <= 1\.11803e\+06, 1e6 times the mobile polygon\'s size"),
+    "start-y-far": ("start.y", r"= -10000000\.0 is out of range: \|y\| <= 1\.11803e\+06"),
+    "goal-phi-huge": ("goal.phi", r"= 10000\.0 is out of range: valid \[-1000, 1000\]"),
+    "goal-phi-nan": ("goal.phi", r"= nan must be finite"),
+    "start-x-string": ("start.x", r"must be a number, got str '0'"),
+    "start-phi-string": ("start.phi", r"must be a number, got str '0\.1'"),
+    "start-not-table": ("start", r"must be a table, got list"),
+    "goal-missing-y": ("goal.y", r"is missing \(required\)"),
+    "scaled-1e-150": ("mobile.vertices",
+                      r"the polygon's size \(diameter 1\.11803e-150\) is out of range: valid \[1e-30, 1e\+30\]"),
+    "scaled-1e150": ("mobile.vertices[0][0]", r"= -5e\+149 is out of range: \|coordinate\| <= 1e\+33"),
+    "mobile-size-1e31": ("mobile.vertices", r"the polygon's size \(diameter 1\.11803e\+31\) is out of range"),
+    "fixed-vertex-far": ("fixed[0].vertices[1][0]", r"= 100000000\.0 is out of range: \|coordinate\| <= 1\.11803e\+06"),
+    "mobile-far-from-origin": ("mobile.vertices[1]",
+                               r"is 5001 from the origin of \{T\}, more than 1e3 times the polygon\'s size"),
+    "rho-too-small": ("rho", r"= 1e-05 is out of range: valid \[0\.00111803, 1118\.03\]"),
+    "rho-too-large": ("rho", r"= 1000000\.0 is out of range"),
+    "rho-nan": ("rho", r"= nan must be finite"),
+    "damping-huge": ("damping", r"= 1e\+308 is out of range: valid \[1e-30, 1e\+30\]"),
+    "damping-tiny": ("damping", r"= 1e-308 is out of range: valid \[1e-30, 1e\+30\]"),
+    "damping-string": ("damping", r"must be a number, got str 'high'"),
+    "damping-matrix-huge-entry": ("damping", r"has an entry of magnitude 1e\+31, out of range: at most 1e\+30"),
+    "damping-matrix-tiny-eigenvalue": ("damping", r"has smallest eigenvalue 1e-31, out of range: at least 1e-30"),
+    "damping-matrix-nan": ("damping[0][0]", r"= nan must be finite"),
+    "damping-matrix-string-entry": ("damping[1][1]", r"must be a number, got str '1'"),
+    "damping-matrix-small-not-symmetric": ("damping", r"= \[\[1e-20, 5e-21, 0\.0\], .*\] is not symmetric"),
+    "command-speed-tiny": ("command.speed", r"= 1e-308 is out of range: valid \[1e-30, 1e\+30\]"),
+    "command-push-huge": ("command.push", r"= 1e\+31 is out of range"),
+    "command-speed-inf": ("command.speed", r"= inf must be finite"),
+    "command-beta-zero": ("command.beta[0]", r"= 0\.0 must be > 0"),
+    "command-beta-huge": ("command.beta[1]",
+                          r"= 1e\+40 is out of range: valid \[1e-30, 1e\+30\] \(weights: only their ratio matters\)"),
+    "command-unknown-field": ("command.force", r"unknown field; valid fields here are beta, push, speed"),
+    "command-not-table": ("command", r"must be a table, got float 1\.0"),
+    "uncertainty-position-huge": ("uncertainty.position",
+                                  r"= 10000000\.0 is out of range: \|position\| <= 1\.11803e\+06"),
+    "uncertainty-position-negative": ("uncertainty.position", r"= -0\.001 must be >= 0"),
+    "uncertainty-position-string": ("uncertainty.position", r"must be a number, got str 'small'"),
+    "uncertainty-mu-too-large": ("uncertainty.mu[1]", r"= 2000\.0 is out of range: valid \[0, 1000\]"),
+    "uncertainty-mu-three-numbers": ("uncertainty.mu", r"must be an interval \[lo, hi\], got \[0\.1, 0\.2, 0\.3\]"),
+    "uncertainty-normal-angle-nan": ("uncertainty.normal_angle", r"= nan must be finite"),
+    "uncertainty-unknown-field": ("uncertainty.friction",
+                                  r"unknown field; valid fields here are mu, normal_angle, position"),
+    "deep-nesting": (None, r"is not valid TOML here: arrays or tables nested too deeply"),
+    "empty-file": ("mu", r"is missing \(required\)"),
+    "duplicate-key": (None, r"is not valid TOML: Cannot overwrite a value"),
+    "mobile-not-table": ("mobile", r"must be a table, got int 3"),
+    "mobile-vertices-not-pairs": ("mobile.vertices[0]", r"must be an \[x, y\] pair, got 1\.0"),
+    "mobile-vertex-three-coordinates": ("mobile.vertices[0]", r"must be an \[x, y\] pair, got \[-0\.5, -0\.25, 0\.0\]"),
+    "mobile-vertex-string-coordinate": ("mobile.vertices[0][0]", r"must be a number, got str 'a'"),
+    "mobile-pentagram": ("mobile.vertices", r"edges 0 and [23] intersect \(the polygon is self-intersecting\)"),
+    "mobile-repeated-vertex-apart": ("mobile.vertices", r"vertices 2 and 4 are repeated"),
+    "fixed-empty-list": ("fixed", r"must be one or more \[\[fixed\]\] tables"),
+    "fixed-missing-vertices": ("fixed[0].name", r"unknown field; valid fields here are vertices"),
+    "fixed-vertex-on-far-edge": ("fixed[0].vertices",
+                                 r"edges \d and \d intersect \(the polygon is self-intersecting\)"),
+    "fixed-collinear-spike": ("fixed[0].vertices", r"edges \d and \d intersect \(the polygon is self-intersecting\)"),
+    "fixed-zero-area": ("fixed[0].vertices", r"the polygon has zero area \(all vertices collinear\)"),
+    "fixed-clockwise": ("fixed[0].vertices", r"the vertices are clockwise; list them counter-clockwise"),
+    "fixed-vertex-nan": ("fixed[0].vertices[1][1]", r"= nan must be finite"),
+    "contacts-not-array": ("contacts", r"must be an array of \[\[contacts\]\] tables"),
+    "contact-not-table": ("contacts[0]", r"must be a table"),
+    "contact-missing-type": ("contacts[0].type", r"is missing \(required\)"),
+    "contact-type-a-with-b-fields": ("contacts[0].fixed_edge",
+                                     r"unknown field; valid fields here are fixed, fixed_vertex, mobile_edge, mu"),
+    "contact-mobile-vertex-negative": ("contacts[0].mobile_vertex",
+                                       r"= -1, but the mobile polygon has 4 vertices \(valid: 0\.\.3\)"),
+    "contact-fixed-boolean": ("contacts[0].fixed", r"must be an integer index, got bool True"),
+    "contact-type-number": ("contacts[0].type", r'= 2; valid: "A"'),
+    "name-not-string": ("name", r"must be a string, got 5"),
+    "bom-then-invalid": (None, r"is not valid TOML: .*line 5"),
+    "not-utf8": (None, r"cannot be read: 'utf-8' codec can't decode"),
 }
 
 
@@ -104,17 +185,17 @@ def test_bad_file_raises_specific_error(stem: str) -> None:
 
 
 @pytest.mark.parametrize("stem", sorted(BAD_CASES))
-def test_cli_check_reports_bad_file_without_traceback(stem: str) -> None:
-    """`python -m synth check FILE` exits 1 with one `error: FILE: FIELD: reason` line on stderr."""
+def test_cli_check_reports_bad_file_without_traceback(stem: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """`synth check FILE` exits 1 with one `error: FILE: FIELD: reason` line on stderr (in process; the same
+    through a subprocess, with a time limit, in tests/test_bad_inputs.py)."""
     path = BAD / f"{stem}.toml"
-    out = subprocess.run([sys.executable, "-m", "synth", "check", str(path)], capture_output=True, text=True,
-                         cwd=ROOT, timeout=60)
-    assert out.returncode == 1
-    assert "Traceback" not in out.stderr + out.stdout
-    lines = out.stderr.strip().splitlines()
+    assert main(["check", str(path)]) == 1
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err + out.out
+    lines = out.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ")
     assert re.search(_pattern(stem), lines[0])
-    assert "0 of 1 problem files valid" in out.stdout
+    assert "0 of 1 problem files valid" in out.out
 
 
 def test_cli_check_counts_valid_and_invalid_files(capsys: pytest.CaptureFixture[str]) -> None:
@@ -278,4 +359,125 @@ def test_gap_within_tolerance_is_accepted_and_beyond_is_rejected() -> None:
     make_problem(data)
     data["start"]["y"] = 0.25 + 2 * tol
     with pytest.raises(ProblemFileError, match=r"contacts\[0\]: .* has gap"):
+        make_problem(data)
+
+
+# ---------------------------------------------------------------- valid ranges, file reading
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path: Path) -> None:
+    """A file starting with the UTF-8 byte-order mark loads to the same problem as without it."""
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (PROBLEMS / "box-on-table.toml").read_bytes())
+    p, q = load_problem(path), load_problem(PROBLEMS / "box-on-table.toml")
+    assert (p.mu, p.rho, p.start, p.goal, p.contacts) == (q.mu, q.rho, q.start, q.goal, q.contacts)
+    assert np.array_equal(p.mobile.vertices, q.mobile.vertices)
+
+
+def test_deep_nesting_and_special_files_are_file_level_errors(tmp_path: Path) -> None:
+    """Arrays nested 100,000 deep, a directory, a device and an oversized file give ProblemFileError (no field)."""
+    deep = tmp_path / "deep.toml"
+    deep.write_text("mu = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * (16 * 1024 * 1024 + 1))
+    for path, reason in ((deep, "nested too deeply"), (tmp_path, "is not a regular file"),
+                         (Path("/dev/null"), "is not a regular file"), (big, "is larger than 16 MB")):
+        with pytest.raises(ProblemFileError) as info:
+            load_problem(path)
+        assert info.value.field == "" and reason in info.value.reason
+
+
+def _scaled(s: float = 1.0, k: float = 1.0) -> dict[str, Any]:
+    """box-on-table with every length multiplied by ``s`` and the damping by ``k``."""
+    data = _data("box-on-table")
+    for poly in [data["mobile"], *data["fixed"]]:
+        poly["vertices"] = [[s * x, s * y] for x, y in poly["vertices"]]
+    for key in ("start", "goal"):
+        data[key] = {"x": s * data[key]["x"], "y": s * data[key]["y"]}
+    data["command"] = {"speed": s, "push": 0.5 * s}
+    data["damping"] = k
+    return data
+
+
+@pytest.mark.parametrize(("s", "k"), [(1e-6, 1.0), (1e6, 1.0), (1.0, 1e-9), (1.0, 1e9), (1e-6, 1e9), (1e6, 1e-9),
+                                      (1e-29, 1e29), (1e29, 1e-29)])
+def test_problems_scaled_within_the_promised_ranges_are_valid(s: float, k: float) -> None:
+    """Scaling lengths (and speeds) by s and damping by k keeps the problem valid: rho, tol and the detected
+    geometry scale with s, B with k."""
+    p, q = make_problem(_scaled(s, k)), load_problem(PROBLEMS / "box-on-table.toml")
+    assert p.rho == pytest.approx(s * q.rho, rel=1e-12) and p.tol == pytest.approx(s * q.tol, rel=1e-12)
+    assert np.allclose(p.damping, k * np.eye(3), rtol=1e-15, atol=0)
+    assert [c.key() for c in p.contacts] == [c.key() for c in q.contacts]
+
+
+# (field path in the data, a value at (or next to) the bound, a value just beyond it, the error's field)
+SIZE = math.hypot(1.0, 0.5)
+BOUNDS = [
+    (("mu",), 1e3, 1.001e3, "mu"),
+    (("damping",), 1e30, 1.001e30, "damping"),
+    (("damping",), 1e-30, 0.999e-30, "damping"),
+    (("command", "speed"), 1e-30, 0.999e-30, "command.speed"),
+    (("command", "push"), 1e30, 1.001e30, "command.push"),
+    (("rho",), 1.0001 * SIZE / 1e3, 0.999 * SIZE / 1e3, "rho"),
+    (("rho",), 0.9999 * SIZE * 1e3, 1.001 * SIZE * 1e3, "rho"),
+    (("goal", "phi"), -318 * math.pi, -320 * math.pi, "goal.phi"),  # whole turns: the box stays on the table
+    (("uncertainty", "position"), 0.9999e6 * SIZE, 1.001e6 * SIZE, "uncertainty.position"),
+]
+
+
+@pytest.mark.parametrize(("keys", "ok", "beyond", "field"), BOUNDS, ids=[f"{b[3]}={b[1]:g}" for b in BOUNDS])
+def test_valid_ranges_admit_their_bounds_and_nothing_beyond(keys: tuple[str, ...], ok: float, beyond: float,
+                                                            field: str) -> None:
+    """A value at the documented bound loads; just beyond it the error names the field and says out of range."""
+    def with_value(x: float) -> dict[str, Any]:
+        data = _data("box-on-table")
+        data.setdefault("uncertainty", {})
+        table = data
+        for key in keys[:-1]:
+            table = table.setdefault(key, {})
+        table[keys[-1]] = x
+        return data
+
+    make_problem(with_value(ok))
+    with pytest.raises(ProblemFileError) as info:
+        make_problem(with_value(beyond))
+    assert info.value.field == field and "is out of range" in info.value.reason
+
+
+def test_world_coordinates_are_bounded_relative_to_the_object_size() -> None:
+    """A fixed vertex at 0.9999e6 size is valid, one at 1.001e6 size is not; the same after scaling everything by
+    1e-20."""
+    for s in (1.0, 1e-20):
+        data = _scaled(s)
+        data["fixed"].append({"vertices": [[0.0, 10 * s], [0.9999e6 * SIZE * s, 10 * s], [0.0, 11 * s]]})
+        make_problem(data)
+        data["fixed"][1]["vertices"][1][0] = 1.001e6 * SIZE * s
+        with pytest.raises(ProblemFileError, match=r"fixed\[1\]\.vertices\[1\]\[0\] = .* is out of range"):
+            make_problem(data)
+
+
+def _star(n: int) -> list[list[float]]:
+    rng = np.random.default_rng(5)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = rng.uniform(1.0, 2.0, n)
+    return np.column_stack((20 + r * np.cos(ang), 5 + r * np.sin(ang))).tolist()
+
+
+def test_a_10000_vertex_polygon_is_checked_and_10001_are_refused(tmp_path: Path) -> None:
+    """`synth check` accepts box-on-table with a 10,000-vertex obstacle (a subprocess with a time limit: a hang
+    guard; the time is in benchmarks/bench_check.py) and refuses 10,001 vertices naming the polygon."""
+    data = _data("box-on-table")
+    text = (PROBLEMS / "box-on-table.toml").read_text()
+    for n, ok in ((10_000, True), (10_001, False)):
+        path = tmp_path / f"star-{n}.toml"
+        path.write_text(text.replace("[start]", f"[[fixed]]\nvertices = {_star(n)!r}\n\n[start]"))
+        out = subprocess.run([sys.executable, "-m", "synth", "check", str(path)], capture_output=True, text=True,
+                             cwd=ROOT, timeout=60)
+        assert out.returncode == (0 if ok else 1), out.stderr
+        if not ok:
+            assert "fixed[1].vertices: has 10001 vertices, more than the 10000 allowed per polygon" in out.stderr
+    data["fixed"].append({"vertices": _star(999)})
+    data["mobile"]["vertices"] = (0.5 * np.array(_star(1001)) - [10.0, 2.5]).tolist()
+    with pytest.raises(ProblemFileError, match=r"fixed: the mobile polygon's 1001 vertices and the fixed polygons' "
+                                               r"1003 make 1004003 vertex pairs, more than the 1000000"):
         make_problem(data)

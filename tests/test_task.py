@@ -95,6 +95,20 @@ BAD_FILES = {
                                                                    "none"),
     "step-unknown-field.toml": ("steps[2].speed", "unknown field; valid fields here are command, contacts, goal"),
     "step-three-contacts.toml": ("steps[4].contacts", "has 3 contacts; a step maintains one or two"),
+    "step-goal-x-huge.toml": ("steps[0].goal.x", "= 1e+308 is out of range"),
+    "step-goal-phi-huge.toml": ("steps[0].goal.phi", "= 100000.0 is out of range: valid [-1000, 1000]"),
+    "step-goal-missing.toml": ("steps[2].goal", "is missing (required)"),
+    "step-command-speed-tiny.toml": ("steps[4].command.speed", "= 1e-308 is out of range: valid [1e-30, 1e+30]"),
+    "step-command-unknown-field.toml": ("steps[4].command.force",
+                                        "unknown field; valid fields here are beta, push, speed"),
+    "step-contact-mu-too-large.toml": ("steps[1].contacts[0].mu", "= 10000.0 is out of range: valid [0, 1000]"),
+    "step-repeated-contact.toml": ("steps[4].contacts[1]", "repeats contacts[0]"),
+    "step-contacts-empty.toml": ("steps[0].contacts", 'is empty; write contacts = "none" for a free motion'),
+    "step-contacts-number.toml": ("steps[0].contacts", 'must be "none" or [[steps.contacts]] tables'),
+    "step-name-not-string.toml": ("steps[0].name", "must be a string, got 1"),
+    "steps-not-tables.toml": ("steps", "must be one or more [[steps]] tables"),
+    "task-mu-too-large.toml": ("mu", "= 1e+308 is out of range: valid [0, 1000]"),
+    "task-start-far.toml": ("start.x", "= 1000000000.0 is out of range"),
 }
 
 
