@@ -81,9 +81,9 @@ class Pose:
     def from_generalized(p: Array, rho: float) -> Pose:
         """Inverse of :meth:`generalized`: ``p`` three finite numbers, ``rho > 0``; raises :class:`InputError`."""
         try:
-            if not 0.0 < rho < math.inf:
+            if not 0.0 < rho < math.inf or len(p) != 3:
                 raise TypeError
-            x, y, q = (float(c) for c in p)
+            x, y, q = float(p[0]), float(p[1]), float(p[2])
             phi = q / rho
         except (TypeError, ValueError, OverflowError, ZeroDivisionError):
             check_rho(rho)
@@ -111,6 +111,10 @@ class ContactSpec:
     mu: float
 
     def __post_init__(self) -> None:
+        m, f, k, mu = self.mobile_index, self.fixed, self.fixed_index, self.mu
+        if (type(m) is int and type(f) is int and type(k) is int and type(mu) is float and m >= 0 and f >= 0
+                and k >= 0 and 0.0 <= mu < math.inf and (self.type == "B" or self.type == "A")):
+            return  # the common case, quickly (contact detection builds these at every simulation step)
         if self.type not in ("A", "B") or not isinstance(self.type, str):
             raise InputError(f"ContactSpec.type = {show(self.type)}; valid: 'A' (mobile edge against fixed vertex) "
                              "or 'B' (mobile vertex against fixed edge)")

@@ -19,6 +19,7 @@ import math
 import re
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
@@ -274,8 +275,6 @@ def _sweep(source: Any = None, samples: int = 2, **kw: Any) -> Any:
 
 def _load_source(text: str) -> Any:
     """load_source of ``text`` written to a temporary file."""
-    import tempfile
-
     from synth.sweep import load_source
 
     with tempfile.TemporaryDirectory() as d:
@@ -350,7 +349,7 @@ def _file_cases() -> list[tuple[str, list[str], str, int]]:
 
 
 B = str(BOX)
-OUT = str(ROOT / "tests" / "no-such-dir" / "out")  # never created: every invocation fails before writing
+OUT = str(Path(tempfile.gettempdir()) / "synth-bad-inputs" / "out")  # never created: each case fails before writing
 #: (id, argv, regex the error line must match, exit code): 2 for usage errors (argparse), 1 for bad input.
 BAD_INVOCATIONS: list[tuple[str, list[str], str, int]] = [
     ("sweep-seed-negative", ["sweep", B, "--seed", "-1"], r"argument --seed: -1 is out of range: valid >= 0", 2),
