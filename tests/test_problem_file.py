@@ -134,7 +134,7 @@ BAD_CASES: dict[str, tuple[str | None, str]] = {
     "mobile-pentagram": ("mobile.vertices", r"edges 0 and [23] intersect \(the polygon is self-intersecting\)"),
     "mobile-repeated-vertex-apart": ("mobile.vertices", r"vertices 2 and 4 are repeated"),
     "fixed-empty-list": ("fixed", r"must be one or more \[\[fixed\]\] tables"),
-    "fixed-missing-vertices": ("fixed[0].name", r"unknown field; valid fields here are vertices"),
+    "fixed-missing-vertices": ("fixed[0].vertices", r"is missing \(required\)"),
     "fixed-vertex-on-far-edge": ("fixed[0].vertices",
                                  r"edges \d and \d intersect \(the polygon is self-intersecting\)"),
     "fixed-collinear-spike": ("fixed[0].vertices", r"edges \d and \d intersect \(the polygon is self-intersecting\)"),
