@@ -37,13 +37,14 @@ BOX_FILE = ROOT / "problems" / "box-on-table.toml"
 
 
 def box_state(mu: float = 0.3, damping: Any = 1.0) -> ContactState:
-    """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``."""
+    """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``, damping
+    ``B = damping I`` set on the state (so that the forward model can be tried beyond the problem file's ranges)."""
     data = tomllib.loads(BOX_FILE.read_text())
     data["mu"] = mu
-    data["damping"] = damping
     for c in data["contacts"]:
         c.pop("mu", None)
-    return contact_state(make_problem(data))
+    st = contact_state(make_problem(data))
+    return replace(st, damping=float(damping) * np.eye(3))
 
 
 def wedge_state(mu: float, phi: float = 0.2, a: float = 1.0, c: float = 0.5) -> ContactState:

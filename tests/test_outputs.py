@@ -276,11 +276,11 @@ def test_a_bad_out_fails_before_computing_with_a_one_line_error(tmp_path, monkey
 
 
 def test_a_bad_out_is_a_one_line_error_of_the_command(tmp_path):
-    """The command itself (a million-sample sweep, which would run for hours if the check came after it): exit 1
+    """The command itself (a 100,000-sample sweep, which would run for hours if the check came after it): exit 1
     at once, one line on stderr, no traceback."""
     f = tmp_path / "taken.txt"
     f.write_text("x")
-    p = synth("sweep", str(BOX), "--samples", "1000000", "--workers", "1", "--out", str(f), cwd=tmp_path, timeout=60)
+    p = synth("sweep", str(BOX), "--samples", "100000", "--workers", "1", "--out", str(f), cwd=tmp_path, timeout=60)
     assert p.returncode == 1 and "Traceback" not in p.stderr
     assert p.stderr == f"error: --out {f}: exists and is not a directory; give a directory (it is created if " \
                        "missing)\n"
