@@ -38,13 +38,14 @@ BOX_FILE = ROOT / "problems" / "box-on-table.toml"
 
 def box_state(mu: float = 0.3, damping: Any = 1.0) -> ContactState:
     """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``, damping
-    ``B = damping I`` set on the state (so that the forward model can be tried beyond the problem file's ranges)."""
+    ``B = damping I`` (or the 3x3 ``damping``) set on the state (so that the forward model can be tried beyond the problem file's ranges)."""
     data = tomllib.loads(BOX_FILE.read_text())
     data["mu"] = mu
     for c in data["contacts"]:
         c.pop("mu", None)
     st = contact_state(make_problem(data))
-    return replace(st, damping=float(damping) * np.eye(3))
+    B = np.asarray(damping, dtype=float)
+    return replace(st, damping=B * np.eye(3) if B.ndim == 0 else B)
 
 
 def wedge_state(mu: float, phi: float = 0.2, a: float = 1.0, c: float = 0.5) -> ContactState:
