@@ -442,6 +442,7 @@ def test_enough_bad_files_and_invocations() -> None:
         assert first.startswith(b"# Invalid on purpose"), path.name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "argv", "pattern", "code"), CLI_CASES, ids=[c[0] for c in CLI_CASES])
 def test_bad_command_line_fails_cleanly(name: str, argv: list[str], pattern: str, code: int,
                                         cli_results: dict[str, subprocess.CompletedProcess[str] | str]) -> None:
