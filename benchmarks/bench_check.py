@@ -9,7 +9,7 @@ process, start-up included, best of ``--repeat``):
 - ``mobile``: a regular ``n``-gon of radius 0.5 (the mobile object) resting on a table at one vertex, contacts
   detected.
 
-Also timed: ``synth.polygon.polygon_defects`` alone on the star (in process). The issue's target is under 2 s
+Also timed: ``synth.model.polygon.polygon_defects`` alone on the star (in process). The issue's target is under 2 s
 for a 10,000-vertex file; the former quadratic check took 3.5 s / 18 s / 37 s at 250 / 500 / 1000 vertices.
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from synth.polygon import polygon_defects  # noqa: E402
+from synth.model.polygon import polygon_defects
 
 
 def star(n: int, seed: int = 0) -> np.ndarray:

@@ -4,8 +4,8 @@ Run ``python benchmarks/bench_forward.py [--calls N]``. Two tables:
 
 1. **New state per call, fast path vs reference** (the simulation case: the configuration, hence
    the contact state, changes at every step). Each call gets a fresh
-   :class:`~synth.state.ContactState`; ``predict(..., method="auto")`` (the plain-float fast path
-   of :mod:`synth.forward_fast` for ``K <= 2``, with its fallback to the reference) and
+   :class:`~synth.geometry.state.ContactState`; ``predict(..., method="auto")`` (the plain-float fast path
+   of :mod:`synth.forward.fast` for ``K <= 2``, with its fallback to the reference) and
    ``predict(..., method="reference")`` (validation and the per-state preparation of the ``4**K``
    mode systems of :class:`~synth.forward.ForwardModel` included) are timed in alternating blocks
    of 50 calls, so that both see the same machine load. The fallback column counts the calls the
@@ -34,9 +34,9 @@ import numpy as np
 
 from synth import make_problem
 from synth.forward import ForwardModel, predict
-from synth.forward_fast import fallback_reason
-from synth.problem_file import load_problem
-from synth.state import ContactState, contact_state
+from synth.forward.fast import fallback_reason
+from synth.geometry.state import ContactState, contact_state
+from synth.io.problem_file import load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 

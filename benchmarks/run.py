@@ -23,16 +23,16 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from synth import Uncertainty, load_problem  # noqa: E402
-from synth.batch import ContactArrays, synthesize_many  # noqa: E402
-from synth.closed_form import closed_form_from_state  # noqa: E402
-from synth.command import desired_modes, desired_velocity  # noqa: E402
+from synth.analysis.simulation import simulate
+from synth.certify.scenarios import Scenario, perturb_state
+from synth.commands.closed_form import closed_form_from_state
+from synth.commands.qp.batch import ContactArrays, synthesize_many
+from synth.commands.qp.build import build_command_qp, force_targets
+from synth.commands.qp.solve import solve_qp
+from synth.commands.qp.tracking import synthesize_from_state
+from synth.commands.result import desired_modes, desired_velocity
 from synth.forward import predict  # noqa: E402
-from synth.qp import build_command_qp, force_targets  # noqa: E402
-from synth.qp_solve import solve_qp  # noqa: E402
-from synth.scenarios import Scenario, perturb_state  # noqa: E402
-from synth.simulation import simulate  # noqa: E402
-from synth.state import contact_state  # noqa: E402
-from synth.synthesis import synthesize_from_state  # noqa: E402
+from synth.geometry.state import contact_state
 
 
 def timeit(f: Callable[[], object], n: int) -> tuple[float, float]:

@@ -5,7 +5,7 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 
 - problems: :func:`load_problem`, :func:`make_problem`, :class:`Problem`;
 - geometry: :func:`contact_geometry`, :func:`contact_geometries`, :func:`c_edge_tangent`,
-  :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.symbolic`);
+  :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.geometry.symbolic`);
 - the referee: :func:`contact_state`, :func:`predict`;
 - commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`;
 - execution: :func:`simulate`.
@@ -14,59 +14,59 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .cedge import CEdgeSection, c_edge_section, c_edge_tangent
-    from .closed_form import closed_form_command
-    from .command import Command, SolverInfo
-    from .contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
-    from .detect import detect_contacts
-    from .errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
-    from .forward import Prediction, Solution, predict
-    from .polygon import Polygon
-    from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
-    from .problem_file import load_problem, make_problem
-    from .robustness import Margins, margins
-    from .simulation import SimulationResult, simulate
-    from .state import ContactState, contact_state
-    from .synthesis import synthesize
+    from synth.analysis.simulation import SimulationResult, simulate
+    from synth.certify.margins import Margins, margins
+    from synth.commands.closed_form import closed_form_command
+    from synth.commands.qp.tracking import synthesize
+    from synth.commands.result import Command, SolverInfo
+    from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
+    from synth.forward import Prediction, Solution, predict
+    from synth.geometry.cedge import CEdgeSection, c_edge_section, c_edge_tangent
+    from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
+    from synth.geometry.detect import detect_contacts
+    from synth.geometry.state import ContactState, contact_state
+    from synth.io.problem_file import load_problem, make_problem
+    from synth.model.polygon import Polygon
+    from synth.model.problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 
 #: Where each public name lives; modules are imported on first use, so that ``import synth`` (and
 #: ``synth --help``) stays fast and numpy, scipy, qpsolvers are loaded only when needed.
 _LAZY = {
-    "CEdgeSection": "cedge",
-    "Command": "command",
-    "CommandSpec": "problem",
-    "ContactGeometry": "contact",
-    "ContactSpec": "problem",
-    "ContactState": "state",
+    "CEdgeSection": "geometry.cedge",
+    "Command": "commands.result",
+    "CommandSpec": "model.problem",
+    "ContactGeometry": "geometry.contact",
+    "ContactSpec": "model.problem",
+    "ContactState": "geometry.state",
     "IllPosedError": "errors",
     "InfeasibleError": "errors",
     "InputError": "errors",
-    "Margins": "robustness",
-    "Polygon": "polygon",
-    "Pose": "problem",
+    "Margins": "certify.margins",
+    "Polygon": "model.polygon",
+    "Pose": "model.problem",
     "Prediction": "forward",
-    "Problem": "problem",
+    "Problem": "model.problem",
     "ProblemFileError": "errors",
-    "SimulationResult": "simulation",
+    "SimulationResult": "analysis.simulation",
     "Solution": "forward",
     "SolverError": "errors",
-    "SolverInfo": "command",
+    "SolverInfo": "commands.result",
     "SynthError": "errors",
-    "Uncertainty": "problem",
-    "basic_contact": "contact",
-    "c_edge_section": "cedge",
-    "c_edge_tangent": "cedge",
-    "closed_form_command": "closed_form",
-    "contact_geometries": "contact",
-    "contact_geometry": "contact",
-    "contact_state": "state",
-    "detect_contacts": "detect",
-    "load_problem": "problem_file",
-    "make_problem": "problem_file",
-    "margins": "robustness",
+    "Uncertainty": "model.problem",
+    "basic_contact": "geometry.contact",
+    "c_edge_section": "geometry.cedge",
+    "c_edge_tangent": "geometry.cedge",
+    "closed_form_command": "commands.closed_form",
+    "contact_geometries": "geometry.contact",
+    "contact_geometry": "geometry.contact",
+    "contact_state": "geometry.state",
+    "detect_contacts": "geometry.detect",
+    "load_problem": "io.problem_file",
+    "make_problem": "io.problem_file",
+    "margins": "certify.margins",
     "predict": "forward",
-    "simulate": "simulation",
-    "synthesize": "synthesis",
+    "simulate": "analysis.simulation",
+    "synthesize": "commands.qp.tracking",
 }
 
 
@@ -74,7 +74,7 @@ def __getattr__(name: str) -> Any:
     if name in _LAZY:
         import importlib
 
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        value = getattr(importlib.import_module(f"synth.{_LAZY[name]}"), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'synth' has no attribute {name!r}")

@@ -1,6 +1,6 @@
 """``python -m synth``."""
 
-from .cli import main
+from synth.cli import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
+from synth.errors import InputError
 
 Array = NDArray[np.float64]
 

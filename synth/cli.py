@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from . import __version__
+from synth import __version__
 
 
 def _vec(a: Any) -> list[float]:
@@ -17,21 +17,21 @@ def _vec(a: Any) -> list[float]:
 
 
 def _load(path: str) -> Any:
-    from .problem_file import load_problem
+    from synth.io.problem_file import load_problem
 
     return load_problem(path)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Validate problem files and print a summary of each."""
-    from .report_text import problem_summary
+    from synth.report.text import problem_summary
 
     failed = 0
     for path in args.files:
         try:
             problem = _load(path)
         except Exception as exc:  # noqa: BLE001 - reported, never a traceback
-            from .errors import SynthError
+            from synth.errors import SynthError
 
             if not isinstance(exc, SynthError):
                 raise
@@ -47,8 +47,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def geometry_dict(problem: Any) -> dict[str, Any]:
     """The JSON document of ``synth geometry``."""
-    from .cedge import c_edge_tangent
-    from .contact import contact_geometries
+    from synth.geometry.cedge import c_edge_tangent
+    from synth.geometry.contact import contact_geometries
 
     gs = contact_geometries(problem)
     out: dict[str, Any] = {"rho": problem.rho, "contacts": []}
@@ -73,7 +73,7 @@ def cmd_geometry(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(d, indent=2))
         return 0
-    from .report_text import geometry_text
+    from synth.report.text import geometry_text
 
     print(geometry_text(problem, d))
     return 0
@@ -87,7 +87,7 @@ def _parse_vec(text: str, what: str) -> Any:
     except ValueError:
         parts = []
     if len(parts) != 3 or not all(np.isfinite(parts)):
-        from .errors import SynthError
+        from synth.errors import SynthError
 
         raise SynthError(f"{what} must be three finite numbers VX,VY,VQ separated by commas, got {text!r}")
     return np.array(parts)
@@ -95,7 +95,7 @@ def _parse_vec(text: str, what: str) -> Any:
 
 def cmd_command(args: argparse.Namespace) -> int:
     """Compute a command and print it with its prediction and margins; exit 0 only when it is guaranteed."""
-    from .assessment import assess
+    from synth.analysis.assessment import assess
 
     problem = _load(args.file)
     method = "max-margin" if args.objective == "max-margin" else args.method
@@ -109,7 +109,7 @@ def cmd_command(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(a.to_dict(), indent=2))
     else:
-        from .report_text import command_text
+        from synth.report.text import command_text
 
         print(command_text(problem, a))
     return 0 if a.guaranteed else 3
@@ -117,7 +117,7 @@ def cmd_command(args: argparse.Namespace) -> int:
 
 def cmd_margins(args: argparse.Namespace) -> int:
     """The closed-form, tracking-QP and max-margin commands side by side with their margins."""
-    from .assessment import assess
+    from synth.analysis.assessment import assess
 
     problem = _load(args.file)
     out: dict[str, Any] = {}
@@ -129,7 +129,7 @@ def cmd_margins(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
     else:
-        from .report_text import margins_table
+        from synth.report.text import margins_table
 
         print(margins_table(problem, out))
     return 0 if every else 3
@@ -139,7 +139,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Closed-loop simulation from the start toward the goal."""
     from pathlib import Path
 
-    from .simulation import simulate
+    from synth.analysis.simulation import simulate
 
     problem = _load(args.file)
     v_c = _parse_vec(args.velocity, "--velocity") if args.velocity else None
@@ -151,7 +151,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                    uncertainty=None if args.nominal else problem.uncertainty)
     summary = res.summary()
     if out is not None:
-        from .plot import draw_simulation
+        from synth.report.plot import draw_simulation
 
         with out.atomic(f"{stem}.{args.format}") as tmp:
             (res.write_csv if args.format == "csv" else res.write_jsonl)(tmp)
@@ -162,26 +162,26 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        from .report_text import simulation_text
+        from synth.report.text import simulation_text
 
         print(simulation_text(problem, summary))
     return 0 if res.reached_goal else 3
 
 
 def _out_dir(path: str | None, group: str, keep: Sequence[str] = ()) -> Any:
-    """The ``--out`` directory of a run (:class:`synth.outputs.OutputDir`), checked before any
+    """The ``--out`` directory of a run (:class:`synth.io.outputs.OutputDir`), checked before any
     computation; None without ``--out``."""
     if not path:
         return None
-    from .outputs import OutputDir
+    from synth.io.outputs import OutputDir
 
     return OutputDir(path, group, keep=keep)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """The comparison report: closed form, QP and paper-literal commands over problem files."""
-    from .pool import Interrupted
-    from .report import build_report
+    from synth.analysis.pool import Interrupted
+    from synth.report.content import build_report
 
     out = _out_dir(args.out, "compare")
     try:
@@ -202,8 +202,8 @@ def cmd_predict(args: argparse.Namespace) -> int:
     """Print every motion the forward model admits for a commanded velocity at the start."""
     import math
 
-    from .forward import predict
-    from .state import contact_state
+    from synth.forward import predict
+    from synth.geometry.state import contact_state
 
     problem = _load(args.file)
     state = contact_state(problem)
@@ -252,7 +252,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
 def _velocity_arg(text: str) -> Any:
     """Parse ``--velocity VX,VY,VQ`` (an argparse type)."""
-    from .errors import SynthError
+    from synth.errors import SynthError
 
     try:
         return _parse_vec(text, "--velocity")
@@ -335,23 +335,23 @@ def _count_arg(lo: int, hi: int | None, what: str) -> Callable[[str], int]:
 
 
 def _samples_arg(text: str) -> int:
-    """Parse ``--samples`` (an argparse type): 1 to ``synth.sweep.MAX_SAMPLES``."""
-    from .sweep import MAX_SAMPLES
+    """Parse ``--samples`` (an argparse type): 1 to ``synth.analysis.sweep.MAX_SAMPLES``."""
+    from synth.analysis.sweep import MAX_SAMPLES
 
     return _count_arg(1, MAX_SAMPLES, "the number of sampled worlds; beyond it the 95% intervals are within "
                       "+-0.3%")(text)
 
 
 def _max_steps_arg(text: str) -> int:
-    """Parse ``--max-steps`` (an argparse type): 1 to ``synth.simulation.MAX_STEPS``."""
-    from .simulation import MAX_STEPS
+    """Parse ``--max-steps`` (an argparse type): 1 to ``synth.analysis.simulation.MAX_STEPS``."""
+    from synth.analysis.simulation import MAX_STEPS
 
     return _count_arg(1, MAX_STEPS, "control steps")(text)
 
 
 def _processes_arg(text: str) -> int:
     """Parse ``--workers`` / ``--jobs`` (an argparse type): 1 to ``synth.checks.MAX_PROCESSES``."""
-    from .checks import MAX_PROCESSES
+    from synth.checks import MAX_PROCESSES
 
     return _count_arg(1, MAX_PROCESSES, "worker processes")(text)
 
@@ -396,9 +396,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Monte Carlo sweep of a problem or task file over its uncertainty set."""
     import time
 
-    from .errors import SynthError
-    from .pool import Interrupted
-    from .sweep import RECORDS, load_source, summary_text, sweep
+    from synth.analysis.pool import Interrupted
+    from synth.analysis.sweep import RECORDS, load_source, summary_text, sweep
+    from synth.errors import SynthError
 
     source = load_source(args.file)
     if args.samples < 1:
@@ -444,7 +444,7 @@ def cmd_task(args: argparse.Namespace) -> int:
     """Execute a task file's steps end to end."""
     from pathlib import Path
 
-    from .task import load_task, run_task
+    from synth.analysis.task import load_task, run_task
 
     task = load_task(args.file)
     stem = f"{task.name or Path(args.file).stem}-{args.method}"
@@ -453,7 +453,7 @@ def cmd_task(args: argparse.Namespace) -> int:
     summary = res.summary()
     if out is not None:
         traj = res.trajectory()
-        from .plot import draw_simulation
+        from synth.report.plot import draw_simulation
 
         with out.atomic(f"{stem}.csv") as tmp:
             traj.write_csv(tmp)
@@ -616,7 +616,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     func: Callable[[argparse.Namespace], int] = args.func
-    from .errors import SynthError
+    from synth.errors import SynthError
 
     try:
         return func(args)

@@ -1,7 +1,7 @@
 """Hypothesis strategies for random contact problems, and first-principles geometry for the tests.
 
 Everything here is computed from the raw polygons and the rigid motion ``w = (x, y) + R(phi) v``
-(never from the formulas of ``synth.contact``), so the tests compare the library with an
+(never from the formulas of ``synth.geometry.contact``), so the tests compare the library with an
 independent computation.
 
 Random problems are built through :func:`synth.make_problem` from random convex polygons placed
@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from synth import ContactSpec, Problem, make_problem
-from synth.polygon import penetration
+from synth.model.polygon import penetration
 
 Array = NDArray[np.float64]
 

@@ -268,14 +268,14 @@ BAD_CALLS: list[tuple[str, Callable[[], Any], str]] = [
 
 
 def _sweep(source: Any = None, samples: int = 2, **kw: Any) -> Any:
-    from synth.sweep import sweep
+    from synth.analysis.sweep import sweep
 
     return sweep(box() if source is None else source, samples, **kw)
 
 
 def _load_source(text: str) -> Any:
     """load_source of ``text`` written to a temporary file."""
-    from synth.sweep import load_source
+    from synth.analysis.sweep import load_source
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "p.toml"
@@ -284,13 +284,13 @@ def _load_source(text: str) -> Any:
 
 
 def _load_task(path: Any) -> Any:
-    from synth.task import load_task
+    from synth.analysis.task import load_task
 
     return load_task(path)
 
 
 def _run_task(**kw: Any) -> Any:
-    from synth.task import load_task, run_task
+    from synth.analysis.task import load_task, run_task
 
     return run_task(load_task(TASK), **kw)
 

@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import IllPosedError
-from synth.batch import ContactArrays, synthesize_many
-from synth.state import contact_state
-from synth.synthesis import synthesize
+from synth.commands.qp.batch import ContactArrays, synthesize_many
+from synth.commands.qp.tracking import synthesize
+from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, scenarios
 

@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import IllPosedError, Problem, c_edge_section, c_edge_tangent, contact_geometry
-from synth.problem import ContactSpec
+from synth.model.problem import ContactSpec
 
 from .strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, outward, rot, scenarios, solve_xy, unit
 

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import assume, given, settings
 
 from synth import IllPosedError, make_problem
-from synth.closed_form import closed_form_command, closed_form_from_state
-from synth.command import desired_velocity
+from synth.commands.closed_form import closed_form_command, closed_form_from_state
+from synth.commands.result import desired_velocity
 from synth.forward import predict
-from synth.state import contact_state
+from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, box_problem, rot, scenarios
 

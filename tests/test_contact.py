@@ -289,8 +289,8 @@ def test_contact_spec_is_what_the_problem_lists() -> None:
 def test_gap_and_normal_is_the_exact_gap_and_its_gradient(sc, dx, dy, dphi):
     """The projection's plain-float gap equals the exact gap (tests/strategies.exact_gap) away from the
     contact, and its normal equals ContactGeometry's n' (itself checked against finite differences)."""
-    from synth.contact import gap_and_normal
-    from synth.problem import Pose
+    from synth.geometry.contact import gap_and_normal
+    from synth.model.problem import Pose
 
     p = sc.problem
     pose = Pose(p.start.x + dx, p.start.y + dy, p.start.phi + dphi)

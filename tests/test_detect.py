@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Pose, detect_contacts
-from synth.polygon import Polygon
+from synth.model.polygon import Polygon
 
 from .strategies import SETTINGS, rot, scenarios
 
@@ -78,8 +78,8 @@ def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):
     sliced) agree with computing it themselves; the depth equals the scalar point_depth of every vertex of
     each polygon in the other, placed in {W} by the tests' own rigid motion, at the start and at a nearby,
     possibly overlapping, pose."""
-    from synth.polygon import place, point_depth
-    from synth.simulation import penetration_depth
+    from synth.analysis.simulation import penetration_depth
+    from synth.model.polygon import place, point_depth
 
     from .strategies import move
 

@@ -16,13 +16,13 @@ import pytest
 from numpy.typing import NDArray
 
 from synth import make_problem
-from synth.contact import ContactGeometry, basic_contact
 from synth.errors import IllPosedError, InputError, SynthError
 from synth.forward import ForwardModel, Prediction, Solution, predict
-from synth.lcp import solve_all
-from synth.polygon import Polygon
-from synth.problem import Pose
-from synth.state import ContactState, contact_state
+from synth.forward.lcp import solve_all
+from synth.geometry.contact import ContactGeometry, basic_contact
+from synth.geometry.state import ContactState, contact_state
+from synth.model.polygon import Polygon
+from synth.model.problem import Pose
 
 from .test_polytope import boxed_ranges
 
@@ -38,7 +38,8 @@ BOX_FILE = ROOT / "problems" / "box-on-table.toml"
 
 def box_state(mu: float = 0.3, damping: Any = 1.0) -> ContactState:
     """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``, damping
-    ``B = damping I`` (or the 3x3 ``damping``) set on the state (so that the forward model can be tried beyond the problem file's ranges)."""
+    ``B = damping I`` (or the 3x3 ``damping``) set on the state (so that the forward model can be tried beyond the
+    problem file's ranges)."""
     data = tomllib.loads(BOX_FILE.read_text())
     data["mu"] = mu
     for c in data["contacts"]:

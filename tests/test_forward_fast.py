@@ -1,4 +1,4 @@
-"""Tests of the plain-float fast path (synth.forward_fast) against the reference enumeration (synth.forward)."""
+"""Tests of the plain-float fast path (synth.forward.fast) against the reference enumeration (synth.forward)."""
 
 from __future__ import annotations
 
@@ -14,13 +14,13 @@ import pytest
 from numpy.typing import NDArray
 
 import synth.forward as forward
-import synth.forward_fast as forward_fast
-from synth.contact import ContactGeometry
+import synth.forward.fast as forward_fast
 from synth.errors import InputError
 from synth.forward import ForwardModel, Prediction, Solution, predict
-from synth.forward_fast import fallback_reason, predict_fast
-from synth.problem import Pose
-from synth.state import ContactState
+from synth.forward.fast import fallback_reason, predict_fast
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.state import ContactState
+from synth.model.problem import Pose
 from tests.test_forward import box_state, lever_state, polygon_state, random_spd, random_state, wedge_state
 
 Array = NDArray[np.float64]

@@ -8,15 +8,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hst
 
 from synth import load_problem
-from synth.closed_form import closed_form_command
+from synth.certify.margins import guaranteed, margins_from_state, uncertainty_box
+from synth.certify.scenarios import Scenario, perturb_state
+from synth.commands.closed_form import closed_form_command
+from synth.commands.qp.tracking import synthesize
 from synth.errors import SynthError
 from synth.forward import predict
-from synth.robustness import guaranteed, margins_from_state, uncertainty_box
-from synth.scenarios import Scenario, perturb_state
-from synth.state import contact_state
-from synth.synthesis import synthesize
+from synth.geometry.state import contact_state
+
+from .strategies import SETTINGS, scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
@@ -119,11 +123,6 @@ def _spd(draw):
     return L @ L.T
 
 
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as hst  # noqa: E402
-
-from .strategies import SETTINGS, scenarios  # noqa: E402
-
 st_floats = hst.floats
 
 
@@ -138,7 +137,7 @@ def _two_contacts_any_b(draw):
 def test_no_false_refusal_with_two_sliding_contacts(pr):
     """Whenever a grid over the force split v_c = v_t - B^-1 (l_1 d_1 + l_2 d_2) finds a unique outcome in the
     desired (sliding) modes, the QP does not refuse, and its own command is unique and desired too."""
-    from synth.command import SLIDING_SENSE, desired_modes, desired_velocity
+    from synth.commands.result import SLIDING_SENSE, desired_modes, desired_velocity
 
     st_ = contact_state(pr)
     try:

@@ -12,12 +12,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import load_problem
-from synth.closed_form import closed_form_command
+from synth.commands.closed_form import closed_form_command
+from synth.commands.qp.tracking import synthesize
 from synth.errors import SynthError
-from synth.polygon import Polygon
-from synth.problem import Pose, Uncertainty
-from synth.problem_file import make_problem, read_toml
-from synth.synthesis import synthesize
+from synth.io.problem_file import make_problem, read_toml
+from synth.model.polygon import Polygon
+from synth.model.problem import Pose, Uncertainty
 
 from .strategies import SETTINGS, scenarios
 
@@ -176,7 +176,7 @@ def test_the_tie_rule_is_prop_6_away_from_ties(sc, t):
         cmd = closed_form_command(sc.problem, predict=False)
     except SynthError:
         return
-    from synth.contact import contact_geometries
+    from synth.geometry.contact import contact_geometries
 
     (g,) = contact_geometries(sc.problem)
     assert float(g.v_f @ g.t_p) > 0

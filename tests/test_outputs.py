@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from synth.outputs import MANIFEST, OutputDir, OutputError, atomic_path, atomic_write, check_out_dir
+from synth.io.outputs import MANIFEST, OutputDir, OutputError, atomic_path, atomic_write, check_out_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 BOX = ROOT / "problems" / "box-on-table.toml"
@@ -37,7 +37,7 @@ def test_a_writer_killed_mid_way_leaves_the_previous_file_whole(tmp_path):
     holds the old content, complete; the new bytes are only in the temporary file next to it."""
     target = tmp_path / "out.bin"
     target.write_bytes(b"old content\n")
-    code = ("import sys, time\nfrom synth.outputs import atomic_path\n"
+    code = ("import sys, time\nfrom synth.io.outputs import atomic_path\n"
             f"with atomic_path({str(target)!r}) as tmp:\n"
             "    fh = open(tmp, 'wb'); fh.write(b'x' * 100000); fh.flush()\n"
             "    print(tmp, flush=True); time.sleep(60)\n")
@@ -75,7 +75,7 @@ def test_an_atomic_write_replaces_the_file_with_the_mode_of_a_new_file(tmp_path)
 
 
 def _record_replaces(monkeypatch):
-    import synth.outputs as outputs
+    import synth.io.outputs as outputs
 
     calls: list[tuple[Path, Path]] = []
     real = os.replace
@@ -91,7 +91,7 @@ def _record_replaces(monkeypatch):
 def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
     """samples.csv, summary.json and both plots (and the manifest) each come from a temporary file in the same
     directory, renamed over the target."""
-    from synth.sweep import load_source, sweep
+    from synth.analysis.sweep import load_source, sweep
 
     res = sweep(load_source(BOX), 2, workers=1, methods=("closed-form",), scales=(1.0,))
     calls = _record_replaces(monkeypatch)
@@ -107,7 +107,7 @@ def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
 
 def test_every_report_file_is_renamed_into_place(tmp_path, monkeypatch):
     """index.html, report.md, report.json and every picture of `compare` are written through a temporary file."""
-    from synth.report import Report, run_all, write_report
+    from synth.report.content import Report, run_all, write_report
 
     reps, jobs = run_all([str(CHAMFER)], jobs=1, progress=False)
     calls = _record_replaces(monkeypatch)
@@ -243,10 +243,10 @@ def test_a_read_only_directory_is_refused(tmp_path):
 
 
 COMMANDS = {
-    "sweep": (["sweep", str(BOX), "--samples", "3", "--workers", "1"], "synth.sweep", "sweep"),
-    "compare": (["compare", str(CHAMFER), "--jobs", "1"], "synth.report", "run_all"),
-    "simulate": (["simulate", str(CHAMFER)], "synth.simulation", "simulate"),
-    "task": (["task", str(PEG_TASK), "--method", "closed-form"], "synth.task", "run_task"),
+    "sweep": (["sweep", str(BOX), "--samples", "3", "--workers", "1"], "synth.analysis.sweep", "sweep"),
+    "compare": (["compare", str(CHAMFER), "--jobs", "1"], "synth.report.content", "run_all"),
+    "simulate": (["simulate", str(CHAMFER)], "synth.analysis.simulation", "simulate"),
+    "task": (["task", str(PEG_TASK), "--method", "closed-form"], "synth.analysis.task", "run_task"),
 }
 
 

@@ -1,4 +1,4 @@
-"""Tests of synth.polytope (ranges over small polyhedra) against independent computations.
+"""Tests of synth.forward.polytope (ranges over small polyhedra) against independent computations.
 
 The reference is a separate brute-force computation: the polyhedron is cut by the box
 ``|y_i| <= M``, every vertex of the (now bounded) polytope is found by solving every square
@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from synth.forward import _polytope
-from synth.polytope import polyhedron_ranges
+from synth.forward.polytope import polyhedron_ranges
 
 from .strategies import SETTINGS
 

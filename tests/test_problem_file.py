@@ -1,4 +1,4 @@
-"""Tests of the problem-file loader and validator (synth/problem_file.py).
+"""Tests of the problem-file loader and validator (synth/io/problem_file.py).
 
 Each file in ``tests/bad_problems/`` is invalid for exactly one reason; the tests check that the
 error names the file, the field and that reason, through the API and through ``synth check``.

@@ -2,7 +2,7 @@
 cover the contact situations synth handles (types A and B, one and two contacts, A-A, A-B, B-B, ...).
 
 The contact checks recompute gaps and edge positions from the polygons directly (point-to-line
-distances in {W}), independently of synth.contact.
+distances in {W}), independently of synth.geometry.contact.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from synth import Pose, Problem, contact_geometries, detect_contacts, load_problem
-from synth.polygon import penetration
+from synth.model.polygon import penetration
 
 ROOT = Path(__file__).resolve().parent.parent
 FILES = sorted((ROOT / "problems").glob("*.toml"))

@@ -10,11 +10,11 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import IllPosedError, SolverError
-from synth.command import desired_modes, desired_velocity
-from synth.qp import build_command_qp, force_targets
-from synth.qp_nominal import build_nominal_qp
-from synth.qp_solve import kkt_residuals, solve_qp
-from synth.state import contact_state
+from synth.commands.qp.build import build_command_qp, force_targets
+from synth.commands.qp.nominal import build_nominal_qp
+from synth.commands.qp.solve import kkt_residuals, solve_qp
+from synth.commands.result import desired_modes, desired_velocity
+from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, scenarios
 
@@ -98,7 +98,7 @@ def test_nominal_and_general_qp_have_the_same_optimum(sc, seed):
 def test_direct_daqp_agrees_with_osqp_through_qpsolvers(sc, seed):
     """The direct daqp call and OSQP (through qpsolvers) reach the same optimal value and command on a
     4-scenario QP (forces of near-degenerate contacts may differ within OSQP's accuracy)."""
-    from synth.scenarios import Scenario, perturb_state
+    from synth.certify.scenarios import Scenario, perturb_state
 
     rng, pr, s0, v_t = _random_start(sc, seed)
     states = [s0] + [perturb_state(s0, Scenario(float(rng.uniform(0.1, 0.5)), (0.01, -0.01), (0.001, 0.0)))
@@ -134,7 +134,7 @@ def test_daqp_leaves_its_inputs_unchanged():
 
 
 def _small_qp():  # noqa: ANN202
-    from synth.qp import CommandQP
+    from synth.commands.qp.build import CommandQP
 
     # min 1/2 |x|^2 - x0  s.t.  x1 >= 1,  x0 + x1 + x2 = 3
     P = np.eye(3)
@@ -195,8 +195,8 @@ def test_command_qp_encodes_the_predicted_motion_and_forces(sc, seed, S, which):
     sum_j c_j (lam^s_j - lam*_j)^2) up to its constant, with v_o^s = v_c + B^-1 G^s lam^s from the reaction
     columns, and its constraint rows are exactly n'.v_o (= 0), v_f.v_o (= 0, sticking), lam_n >= f_min,
     sigma v_f.v_o >= s_min and |lam_t| <= mu lam_n, in every scenario."""
-    from synth.qp import reaction_columns
-    from synth.scenarios import Scenario, perturb_state
+    from synth.certify.scenarios import Scenario, perturb_state
+    from synth.commands.qp.build import reaction_columns
 
     rng, pr, s0, v_t = _random_start(sc, seed)
     K = len(s0.contacts)

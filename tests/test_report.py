@@ -23,10 +23,10 @@ import pytest
 from PIL import Image
 
 from synth import closed_form_command, load_problem, synthesize
-from synth.report import build_report
-from synth.robustness import margins_from_state
-from synth.simulation import simulate
-from synth.state import contact_state
+from synth.analysis.simulation import simulate
+from synth.certify.margins import margins_from_state
+from synth.geometry.state import contact_state
+from synth.report.content import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 TIPPING = ROOT / "problems" / "box-tipping-over-table-edge.toml"
@@ -315,7 +315,7 @@ def test_progress_lines_and_exit_code_of_the_cli(tmp_path):
 
 def test_relative_difference_is_nan_safe():
     """Formatting helpers: nan is '-', -0 is '0', percentages."""
-    from synth.report import num, pct
+    from synth.report.content import num, pct
 
     assert num(math.nan) == "-" and num(-0.0) == "0" and num(math.inf) == "inf"
     assert pct(0.25) == "25\u00a0%" and pct(math.nan) == "-"
@@ -324,7 +324,7 @@ def test_relative_difference_is_nan_safe():
 def test_drawing_leaves_the_session_backend_and_pyplot_alone():
     """plot.py draws on bare Figures: the user's backend is not switched and no pyplot figure is left open."""
     code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt\n"
-            "import synth, synth.plot as p\n"
+            "import synth, synth.report.plot as p\n"
             "pr = synth.load_problem('problems/box-on-table.toml')\n"
             "fig = p.draw_contact_situation(pr)\n"
             "assert fig.axes and matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from synth import load_problem
-from synth.closed_form import closed_form_command
+from synth.certify.margins import margins, margins_from_state
+from synth.certify.scenarios import Scenario, perturb_state
+from synth.commands.closed_form import closed_form_command
+from synth.commands.qp.tracking import synthesize
 from synth.forward import predict
-from synth.robustness import margins, margins_from_state
-from synth.scenarios import Scenario, perturb_state
-from synth.state import contact_state
-from synth.synthesis import synthesize
+from synth.geometry.state import contact_state
 
 from .strategies import box_problem, rot
 
@@ -135,7 +135,7 @@ def test_lost_mode_gives_no_margin():
 
 def test_robust_qp_margins_cover_its_uncertainty_set():
     """The robust QP's margins contain its uncertainty set; the closed form's do not."""
-    from synth.problem import Uncertainty
+    from synth.model.problem import Uncertainty
 
     unc = Uncertainty(mu=(0.2, 0.6), normal_angle=0.02, position=0.005)
     pr = replace(_corner(speed=0.1, push=1.0), uncertainty=unc)
@@ -149,7 +149,7 @@ def test_robust_qp_margins_cover_its_uncertainty_set():
 def test_interval_around_returns_the_holding_ends_of_known_intervals():
     """On predicates with a known answer the interval is exact: closed ends are kept, open ends are approached
     from the holding side, and a one-point hole stops the interval."""
-    from synth.robustness import interval_around
+    from synth.certify.margins import interval_around
 
     closed = interval_around(lambda x: 0.3 <= x <= 1.7, 1.0, 0.0, 10.0, [0.3, 1.7])
     assert closed == (0.3, 1.7)
@@ -164,7 +164,7 @@ def test_interval_around_returns_the_holding_ends_of_known_intervals():
 def test_box_radius_of_known_regions():
     """The box radius is the largest box inside the region: a box region gives its half-width, a disk of radius
     R gives R / sqrt(2) (the box's corners touch the disk), within the bisection tolerance, never above."""
-    from synth.robustness import box_radius
+    from synth.certify.margins import box_radius
 
     r = box_radius(lambda x: float(np.max(np.abs(x))) < 0.37, 2, 1.0, 1e-9)
     assert 0.37 - 1e-8 <= r < 0.37

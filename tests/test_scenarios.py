@@ -8,10 +8,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from synth.contact import ContactGeometry
-from synth.problem import Uncertainty
-from synth.scenarios import Scenario, perturb_contact, perturb_state, vertex_scenarios
-from synth.state import contact_state
+from synth.certify.scenarios import Scenario, perturb_contact, perturb_state, vertex_scenarios
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.state import contact_state
+from synth.model.problem import Uncertainty
 
 from .strategies import SETTINGS, scenarios
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from synth import load_problem, make_problem
-from synth.simulation import penetration_depth, simulate
+from synth.analysis.simulation import penetration_depth, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
@@ -66,7 +66,7 @@ def test_sliding_off_the_table_loses_the_contact():
     pr = load_problem(ROOT / "problems" / "box-on-table.toml")
     from dataclasses import replace
 
-    from synth.problem import Pose
+    from synth.model.problem import Pose
 
     pr = replace(pr, goal=Pose(8.0, 0.25, 0.0))
     res = simulate(pr, "qp")

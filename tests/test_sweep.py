@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 
 from synth import contact_geometry, detect_contacts, load_problem, make_problem
-from synth.errors import InputError
-from synth.plant import Perturbation, default_start_error, draw_plant, plant_problem, start_defect
-from synth.pool import Interrupted
-from synth.simulation import penetration_depth
-from synth.sweep import (
+from synth.analysis.plant import Perturbation, default_start_error, draw_plant, plant_problem, start_defect
+from synth.analysis.pool import Interrupted
+from synth.analysis.simulation import penetration_depth
+from synth.analysis.sweep import (
     SampleRecords,
     SweepResult,
     load_source,
@@ -32,7 +31,8 @@ from synth.sweep import (
     sweep_header,
     wilson_interval,
 )
-from synth.task import Task, load_task
+from synth.analysis.task import Task, load_task
+from synth.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
@@ -255,7 +255,7 @@ def test_resume_refuses_records_of_another_sweep(tmp_path):
 def test_an_interrupted_sweep_raises_with_its_partial_result(tmp_path, monkeypatch):
     """A KeyboardInterrupt in sample 2 (of 5, in process): Interrupted carries samples 0 and 1, recorded, and the
     summary, CSV and plot titles say partial: 2 of 5 samples."""
-    import synth.sweep as sw
+    import synth.analysis.sweep as sw
 
     src = _box_file()
     real = sw.run_sample
@@ -287,7 +287,7 @@ def test_an_interrupted_sweep_raises_with_its_partial_result(tmp_path, monkeypat
 def test_a_sweep_interrupted_before_any_sample_writes_empty_partial_outputs(tmp_path, monkeypatch):
     """Ctrl-C before the first sample finishes: Interrupted with no rows; the outputs are still written (no
     warning, e.g. of an empty plot legend) and say partial: 0 of 3 samples."""
-    import synth.sweep as sw
+    import synth.analysis.sweep as sw
 
     def run(spec):
         raise KeyboardInterrupt

@@ -12,14 +12,14 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import ContactGeometry, IllPosedError, c_edge_tangent, contact_geometry
-from synth.problem import ContactSpec, Problem
-from synth.symbolic import (
+from synth.geometry.symbolic import (
     c_edge_curvature,
     c_face_curvature,
     gap_derivative_function,
     gap_derivatives,
     gap_function,
 )
+from synth.model.problem import ContactSpec, Problem
 
 from .strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, rot, scenarios, solve_xy, unit
 
@@ -259,6 +259,6 @@ def test_derivative_function_shapes_and_bad_input() -> None:
 
 
 def test_import_synth_does_not_import_casadi() -> None:
-    """`import synth` (and synth.symbolic) leaves casadi unimported until a symbolic function is called."""
-    code = "import sys, synth, synth.symbolic; assert 'casadi' not in sys.modules, 'casadi imported'"
+    """`import synth` (and synth.geometry.symbolic) leaves casadi unimported until a symbolic function is called."""
+    code = "import sys, synth, synth.geometry.symbolic; assert 'casadi' not in sys.modules, 'casadi imported'"
     subprocess.run([sys.executable, "-c", code], check=True)

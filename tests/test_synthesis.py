@@ -12,12 +12,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import IllPosedError, InfeasibleError, SolverError, load_problem
-from synth.closed_form import closed_form_command
+from synth.certify.scenarios import perturb_state, sample_scenarios
+from synth.commands.closed_form import closed_form_command
+from synth.commands.qp.tracking import synthesize
 from synth.forward import predict
-from synth.problem import Uncertainty
-from synth.scenarios import perturb_state, sample_scenarios
-from synth.state import contact_state
-from synth.synthesis import synthesize
+from synth.geometry.state import contact_state
+from synth.model.problem import Uncertainty
 
 from .strategies import SETTINGS, box_problem, rot, scenarios
 
@@ -224,7 +224,7 @@ def test_uncertain_corner_file_closed_form_loses_mode_qp_keeps_it():
 
 def test_two_contact_robust_margin_command_unique_at_every_vertex_scenario():
     """problems/peg-in-hole-two-contacts (uncertain, two contacts): the outcome is unique at every scenario."""
-    from synth.scenarios import vertex_scenarios
+    from synth.certify.scenarios import vertex_scenarios
 
     pr = load_problem(ROOT / "problems" / "peg-in-hole-two-contacts.toml")
     qp = synthesize(pr)

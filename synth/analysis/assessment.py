@@ -3,7 +3,7 @@
 ``assess(problem, method)`` is what ``synth command``, ``synth margins`` and the comparison report share:
 it computes the command of one method (``"closed-form"``, ``"qp"``, ``"max-margin"`` or
 ``"paper-literal"``), keeps a synth error instead of raising it, and judges the command with
-:func:`synth.robustness.margins_from_state`. :attr:`Assessment.guaranteed` is the promise behind an exit
+:func:`synth.certify.margins.margins_from_state`. :attr:`Assessment.guaranteed` is the promise behind an exit
 status 0: the predicted outcome is unique and in the desired modes.
 """
 
@@ -12,11 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .command import Command
-from .errors import SynthError
-from .problem import Problem
-from .robustness import Margins, guaranteed, margins_from_state
-from .state import contact_state
+from synth.certify.margins import Margins, guaranteed, margins_from_state
+from synth.commands.result import Command
+from synth.errors import SynthError
+from synth.geometry.state import contact_state
+from synth.model.problem import Problem
 
 #: The methods :func:`assess` knows, in the order reports show them.
 METHODS = ("closed-form", "qp", "max-margin", "paper-literal")
@@ -29,9 +29,9 @@ def make_command(problem: Problem, method: str, *, solver: str | None = None, no
     ``"closed-form"``: Props. 5-8 (errata corrected); ``"paper-literal"``: as printed; ``"qp"``: the tracking
     QP (robust over ``[uncertainty]`` unless ``nominal``); ``"max-margin"``: the margin-first command.
     """
-    from .closed_form import closed_form_command
-    from .errors import InputError
-    from .synthesis import synthesize
+    from synth.commands.closed_form import closed_form_command
+    from synth.commands.qp.tracking import synthesize
+    from synth.errors import InputError
 
     if method == "closed-form":
         return closed_form_command(problem)

@@ -6,7 +6,7 @@ and the friction coefficient. A plant realizes one point of that set as a *physi
 world*: rigid motions of the bodies, never independent per-contact edits, so that contacts sharing a
 body stay consistent with each other. Full description: ``docs/sweep.md``.
 
-- Friction: one coefficient ``mu`` for every contact (as :mod:`synth.scenarios` does).
+- Friction: one coefficient ``mu`` for every contact (as :mod:`synth.certify.scenarios` does).
 - Each fixed polygon ``f`` is rotated by ``theta_f`` about its pivot and shifted by ``delta_f``
   along its tangent. This rotates the normal of every type-B contact on ``f`` (the normal is the
   fixed edge's) and moves the contact point of every type-A contact on ``f`` (the fixed vertex)
@@ -36,11 +36,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import ContactGeometry, basic_contact, contact_geometry
-from .polygon import Polygon
-from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .simulation import penetration_depth
-from .task import Task
+from synth.analysis.simulation import penetration_depth
+from synth.analysis.task import Task
+from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometry
+from synth.model.polygon import Polygon
+from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
 
 Array = NDArray[np.float64]
 

@@ -23,7 +23,7 @@ from typing import Any
 
 class Interrupted(KeyboardInterrupt):  # noqa: N818 - it is a KeyboardInterrupt, named for what happened
     """A long run stopped by Ctrl-C (SIGINT) after ``done`` of ``total`` units; ``result`` holds
-    what finished (e.g. a partial :class:`synth.sweep.SweepResult`)."""
+    what finished (e.g. a partial :class:`synth.analysis.sweep.SweepResult`)."""
 
     def __init__(self, result: Any, done: int, total: int, what: str = "samples") -> None:
         super().__init__(f"interrupted: {done} of {total} {what} finished")

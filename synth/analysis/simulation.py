@@ -24,16 +24,16 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .checks import check_choice, check_count, check_instance, check_number, check_vector
-from .closed_form import closed_form_from_state
-from .contact import contact_geometry, gap_and_normal
-from .detect import detect_contacts
-from .errors import IllPosedError, InfeasibleError, InputError, SolverError, SynthError
-from .forward import predict
-from .polygon import Placement, deepest_inside, place
-from .problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
-from .progress import Progress
-from .state import ContactState
+from synth.checks import check_choice, check_count, check_instance, check_number, check_vector
+from synth.commands.closed_form import closed_form_from_state
+from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError, SynthError
+from synth.forward import predict
+from synth.geometry.contact import contact_geometry, gap_and_normal
+from synth.geometry.detect import detect_contacts
+from synth.geometry.state import ContactState
+from synth.io.progress import Progress
+from synth.model.polygon import Placement, deepest_inside, place
+from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
 
 Array = NDArray[np.float64]
 
@@ -142,7 +142,7 @@ def _key(c: ContactSpec) -> str:
 def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None = None) -> float:
     """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length].
 
-    ``placement``: :func:`synth.polygon.place` of the polygons at ``pose``, if already computed.
+    ``placement``: :func:`synth.model.polygon.place` of the polygons at ``pose``, if already computed.
     """
     mob = problem.mobile
     pl = place(mob, problem.fixed, pose.x, pose.y, pose.phi) if placement is None else placement
@@ -239,7 +239,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     """
     _check_arguments(problem, method, v_c, dt, max_steps, goal_tol, ambiguity, start, plant, uncertainty)
     if method == "qp":
-        from .synthesis import synthesize_from_state
+        from synth.commands.qp.tracking import synthesize_from_state
     model = problem
     world = problem if plant is None else plant
     size = problem.size

@@ -1,6 +1,6 @@
 """Monte Carlo uncertainty-margin analysis: ``synth sweep FILE --samples N``.
 
-Every sample draws a plant (:mod:`synth.plant`: a physically consistent perturbed world and start)
+Every sample draws a plant (:mod:`synth.analysis.plant`: a physically consistent perturbed world and start)
 from the problem's or task's ``[uncertainty]`` scaled by one of ``scales``, and runs the closed-loop
 simulation in it with the closed-form command and with the robust QP command (synthesized over the
 file's uncertainty set at every step). The output: success rates with Wilson 95% intervals per
@@ -14,7 +14,7 @@ samples run (in process, a local process pool, or a Dask cluster).
 Records and interruption: with ``records=PATH`` every finished sample is appended to a JSON-lines
 file as it finishes (:class:`SampleRecords`, flushed and fsynced; a header line carries the run's
 parameters), ``resume=True`` continues from such a file, and a Ctrl-C stops the run within a
-couple of seconds with :class:`synth.pool.Interrupted` carrying the partial :class:`SweepResult`.
+couple of seconds with :class:`synth.analysis.pool.Interrupted` carrying the partial :class:`SweepResult`.
 """
 
 from __future__ import annotations
@@ -36,15 +36,15 @@ from typing import Any
 
 import numpy as np
 
-from .checks import MAX_PROCESSES, check_count, check_number, show
-from .errors import InputError, SynthError
-from .outputs import OutputDir, atomic_write
-from .plant import default_start_error, draw_plant
-from .pool import Interrupted, deferred_sigint, process_pool
-from .problem import Problem
-from .progress import Progress
-from .simulation import SimulationResult, _key, simulate_safely
-from .task import Task, TaskResult, is_task_data, make_task, run_task
+from synth.analysis.plant import default_start_error, draw_plant
+from synth.analysis.pool import Interrupted, deferred_sigint, process_pool
+from synth.analysis.simulation import SimulationResult, _key, simulate_safely
+from synth.analysis.task import Task, TaskResult, is_task_data, make_task, run_task
+from synth.checks import MAX_PROCESSES, check_count, check_number, show
+from synth.errors import InputError, SynthError
+from synth.io.outputs import OutputDir, atomic_write
+from synth.io.progress import Progress
+from synth.model.problem import Problem
 
 #: Default scales of the uncertainty set (and of the start error).
 DEFAULT_SCALES = (0.25, 0.5, 1.0, 1.5, 2.0)
@@ -53,7 +53,7 @@ METHODS = ("closed-form", "qp")
 #: kept in memory.
 MAX_SAMPLES = 100_000
 #: The goal tolerance of a run is ``1e-3 size + GOAL_SLACK * d``, ``d`` the model-plant goal offset
-#: (:func:`synth.plant.goal_offset`): the controller steers toward the model's goal along the plant's
+#: (:func:`synth.analysis.plant.goal_offset`): the controller steers toward the model's goal along the plant's
 #: C-face and settles near, not exactly at, the plant's nearest configuration.
 GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
@@ -84,7 +84,7 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 def load_source(path: str | Path) -> Problem | Task:
     """Load a problem file or a task file (a file with ``[[steps]]``)."""
-    from .problem_file import make_problem, read_toml
+    from synth.io.problem_file import make_problem, read_toml
 
     p = str(path)
     data = read_toml(path)  # the problem files' reader: the same errors (missing, unreadable, not TOML, ...)
@@ -287,7 +287,7 @@ class SweepResult:
         """Write ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png`` and ``margins.png``
         into directory ``out`` (each atomically); returns their paths.
 
-        ``out`` is a path or a :class:`synth.outputs.OutputDir` (a path: the previous sweep's files
+        ``out`` is a path or a :class:`synth.io.outputs.OutputDir` (a path: the previous sweep's files
         there are removed first, apart from its records ``samples.jsonl``).
         """
         d = out if isinstance(out, OutputDir) else OutputDir(out, "sweep", keep=(RECORDS,))
@@ -337,7 +337,7 @@ def source_digest(source: Problem | Task) -> str:
 def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int, samples: int,
                  scales: Sequence[float]) -> dict[str, Any]:
     """The header record of a sweep: everything its rows depend on."""
-    from . import __version__
+    from synth import __version__
 
     base = source.base if isinstance(source, Task) else source
     s0 = specs[0]
@@ -496,7 +496,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
 
     Raises
     ------
-    synth.pool.Interrupted
+    synth.analysis.pool.Interrupted
         On Ctrl-C (a :class:`KeyboardInterrupt`): the workers are stopped and ``.result`` is the
         partial :class:`SweepResult` of the samples that finished (all of them in ``records``).
     SynthError
@@ -606,7 +606,7 @@ def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list
 
 def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
     """Success rate against the uncertainty scale per method, with Wilson 95% error bars."""
-    from .plot import subplots
+    from synth.report.plot import subplots
 
     fig, ax = subplots(figsize=(5.5, 3.8))
     for j, m in enumerate(res.methods):
@@ -636,7 +636,7 @@ def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
 
 def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
     """Histograms of the smallest normal force over the run, the final error and the control steps."""
-    from .plot import subplots
+    from synth.report.plot import subplots
 
     fig, axes = subplots(3, figsize=(11, 3.4))
     keys = [("min_normal_force", "smallest normal force of a desired contact"),

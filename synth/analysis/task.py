@@ -15,14 +15,14 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .checks import check_choice
-from .contact import contact_geometry
-from .detect import detect_contacts
-from .errors import ProblemFileError, SynthError
-from .polygon import Polygon
-from .problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
-from .problem_file import COMMAND_KEYS, FieldReader, make_problem, read_command, read_contact, read_toml
-from .simulation import SimulationResult, _key, simulate
+from synth.analysis.simulation import SimulationResult, _key, simulate
+from synth.checks import check_choice
+from synth.errors import ProblemFileError, SynthError
+from synth.geometry.contact import contact_geometry
+from synth.geometry.detect import detect_contacts
+from synth.io.problem_file import COMMAND_KEYS, FieldReader, make_problem, read_command, read_contact, read_toml
+from synth.model.polygon import Polygon
+from synth.model.problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 
 Until = Literal["goal", "contact", "lost"]
 
@@ -180,7 +180,7 @@ class TaskResult:
         return max((s.simulation.max_penetration for s in self.steps if s.simulation is not None), default=0.0)
 
     def trajectory(self) -> SimulationResult:
-        """All steps' simulations concatenated (times continued), e.g. for :func:`synth.plot.draw_simulation`."""
+        """All steps' simulations concatenated (times continued), e.g. for :func:`synth.report.plot.draw_simulation`."""
         from dataclasses import replace as dc_replace
 
         out = []
@@ -342,7 +342,7 @@ def free_velocity(step: TaskStep, pose: Pose, rho: float) -> np.ndarray:
     d = step.goal.generalized(rho) - pose.generalized(rho)
     n = float(np.linalg.norm(d))
     if n == 0.0:
-        from .errors import IllPosedError
+        from synth.errors import IllPosedError
 
         raise IllPosedError(f"free-motion step {step.name!r} starts at its goal")
     return step.command.speed * d / n
@@ -374,7 +374,7 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
         Goal tolerance of the ``until = "goal"`` steps (default ``1e-3 * size``).
     goal_slack : list of float, optional
         Per step, added to ``goal_tol`` (the unavoidable model-plant goal offset, see
-        :func:`synth.plant.task_goal_offsets`).
+        :func:`synth.analysis.plant.task_goal_offsets`).
 
     Each step starts where the previous one ended. The contacts detected there (in the plant)
     must be exactly the step's declared contacts, else the step fails with reason

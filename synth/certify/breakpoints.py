@@ -33,7 +33,7 @@ import numpy as np
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
 
-from .state import ContactState
+from synth.geometry.state import ContactState
 
 Array = NDArray[np.float64]
 

@@ -3,12 +3,12 @@ r"""Robustness margins of a command: how much can go wrong before its outcome is
 Every margin here is a **guarantee**: inside it the forward model's outcome is *unique and in the desired
 modes* (:func:`guaranteed`), not merely possible. ``margins(problem, v_c)`` judges ``v_c`` at the
 nominal contact state and under perturbations of the friction coefficient, the contact normals and
-the contact points (:mod:`synth.scenarios`):
+the contact points (:mod:`synth.certify.scenarios`):
 
 ``mu_interval``
     The friction coefficients (one value for every contact) around the nominal one for which the
     outcome is guaranteed. **Exact** for one and two contacts: the outcome can only change at the
-    breakpoints of :func:`synth.breakpoints.mu_breakpoints` (roots of the mode conditions, polynomials
+    breakpoints of :func:`synth.certify.breakpoints.mu_breakpoints` (roots of the mode conditions, polynomials
     in ``mu``); the forward model is evaluated on every piece between them and at every breakpoint,
     and an open end is located by bisection to ``1e-12`` relative, keeping the guaranteed side.
     ``mu_interval_exists`` is the wider interval where the desired solution merely *exists*.
@@ -41,13 +41,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .breakpoints import mu_breakpoints
-from .checks import check_vector
-from .command import desired_modes, desired_velocity, sliding_sense
-from .forward import Prediction, Solution, predict
-from .problem import Problem, Uncertainty
-from .scenarios import Scenario, perturb_state
-from .state import ContactState, contact_state
+from synth.certify.breakpoints import mu_breakpoints
+from synth.certify.scenarios import Scenario, perturb_state
+from synth.checks import check_vector
+from synth.commands.result import desired_modes, desired_velocity, sliding_sense
+from synth.forward import Prediction, Solution, predict
+from synth.geometry.state import ContactState, contact_state
+from synth.model.problem import Problem, Uncertainty
 
 Array = NDArray[np.float64]
 

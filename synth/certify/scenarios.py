@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import ContactGeometry, ContactScalars
-from .problem import Uncertainty
-from .state import ContactState
+from synth.geometry.contact import ContactGeometry, ContactScalars
+from synth.geometry.state import ContactState
+from synth.model.problem import Uncertainty
 
 Array = NDArray[np.float64]
 

@@ -10,7 +10,7 @@ the same way. Cone edges are ``unit(n' +- mu v_f)`` from the unnormalized ``n'``
 contact point's sliding speed. When the desired motion is a pure rotation about the contact point,
 ``v_t . t_p`` is zero and only round-off picks an edge (a 1e-12 change of the input would flip the
 command). synth calls a contact tied when its sliding speed is below the stick tolerance
-(:data:`synth.command.STICK_REL_TOL`, relative to ``|v_t| |v_f|``): the contact is to stick, and the tie
+(:data:`synth.commands.result.STICK_REL_TOL`, relative to ``|v_t| |v_f|``): the contact is to stick, and the tie
 goes to Prop. 6's "otherwise" branch, ``e_plus``, every time (the reaction on the cone's boundary: no
 friction reserve, which the QP's aim at the cone's axis ``n'`` provides); the command says so
 (``details["tie"]``, ``details["ties"]``). ``paper_literal=True`` keeps the printed test on ``v_t . t_p``
@@ -22,11 +22,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import vec3
-from .command import PRESS_TOL, Command, desired_velocity_t, mode_of_slip
-from .errors import IllPosedError
-from .problem import ContactSpec, Pose, Problem
-from .state import ContactState, contact_state
+from synth.commands.result import PRESS_TOL, Command, desired_velocity_t, mode_of_slip
+from synth.errors import IllPosedError
+from synth.geometry import vec3
+from synth.geometry.state import ContactState, contact_state
+from synth.model.problem import ContactSpec, Pose, Problem
 
 Array = NDArray[np.float64]
 
@@ -109,7 +109,7 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     method = "closed-form (paper-literal)" if paper_literal else "closed-form"
     predicted = None
     if predict:
-        from .forward import predict as forward_predict
+        from synth.forward import predict as forward_predict
 
         predicted = forward_predict(state, v_c)
     return Command(method, v_c, vecs[1], vecs[2], tuple(modes), predicted,

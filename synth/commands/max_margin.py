@@ -1,8 +1,8 @@
 r"""The margin-first command: the command with the largest certified uncertainty scale within the push budget.
 
-``synthesize(..., objective="max-margin")``. Where the tracking QP (:mod:`synth.synthesis`) asks for the
+``synthesize(..., objective="max-margin")``. Where the tracking QP (:mod:`synth.commands.qp.tracking`) asks for the
 desired motion and accepts the margins it gets, this asks for the largest certified scale ``s*``
-(:func:`synth.robustness.certified_scale`: the outcome is unique and in the desired modes for every
+(:func:`synth.certify.margins.certified_scale`: the outcome is unique and in the desired modes for every
 plant in ``s*`` times the uncertainty set) among commands that push no harder than the problem's push:
 
 .. math::
@@ -35,12 +35,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import SLIDING_SENSE, Command, desired_modes, desired_velocity_t
-from .errors import IllPosedError, InfeasibleError, SolverError, SynthError
-from .forward import predict
-from .problem import Uncertainty
-from .robustness import UncertaintyBox, certified_scale, desired_solution, uncertainty_box
-from .state import ContactState
+from synth.certify.margins import UncertaintyBox, certified_scale, desired_solution, uncertainty_box
+from synth.commands.result import SLIDING_SENSE, Command, desired_modes, desired_velocity_t
+from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
+from synth.forward import predict
+from synth.geometry.state import ContactState
+from synth.model.problem import Uncertainty
 
 Array = NDArray[np.float64]
 
@@ -96,7 +96,7 @@ def max_margin_command(state: ContactState, p2: Array, *, speed: float, push: fl
     beta : (float, float)
         Prop. 8 weights (for the closed-form candidate).
     uncertainty : Uncertainty, optional
-        The set of the certified scale; default :data:`synth.robustness.DEFAULT_UNCERTAINTY`.
+        The set of the certified scale; default :data:`synth.certify.margins.DEFAULT_UNCERTAINTY`.
     size : float
         The object's size [length] (the default set's position scale).
     solver : str, optional
@@ -111,8 +111,8 @@ def max_margin_command(state: ContactState, p2: Array, *, speed: float, push: fl
     IllPosedError
         When no candidate can be formed (at the goal, degenerate C-edge).
     """
-    from .closed_form import closed_form_from_state
-    from .synthesis import synthesize_from_state
+    from synth.commands.closed_form import closed_form_from_state
+    from synth.commands.qp.tracking import synthesize_from_state
 
     pose = state.pose
     p1 = (pose.x, pose.y, state.rho * pose.phi)

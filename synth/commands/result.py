@@ -14,11 +14,11 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from . import vec3
-from .cedge import c_edge_direction
-from .contact import ContactGeometry
-from .errors import IllPosedError
-from .vec3 import Vec3
+from synth.errors import IllPosedError
+from synth.geometry import vec3
+from synth.geometry.cedge import c_edge_direction
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.vec3 import Vec3
 
 Array = NDArray[np.float64]
 

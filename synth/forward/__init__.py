@@ -35,7 +35,7 @@ matrix product and vectorized sign checks. Singular systems are handled exactly:
 * *forces statically indeterminate* (``v_o`` unique, e.g. two sticking contacts): the velocity
   is checked, and the set of contact forces compatible with Coulomb's law at that velocity is
   computed (an interval, or a small polytope ranged exactly by vertex enumeration,
-  :mod:`synth.polytope`); a representative and the force ranges are returned and the solution
+  :mod:`synth.forward.polytope`); a representative and the force ranges are returned and the solution
   is marked ``indeterminate``;
 * *velocity not unique* (e.g. ``n'^T B^-1 e = 0`` for a sliding contact): the solution family is
   a polytope; its velocity and force ranges are returned (``v_o_range``).
@@ -60,9 +60,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
-from .polytope import polyhedron_ranges
-from .state import ContactState
+from synth.errors import InputError
+from synth.forward.polytope import polyhedron_ranges
+from synth.geometry.state import ContactState
 
 Array = NDArray[np.float64]
 
@@ -188,7 +188,7 @@ class Prediction:
         IllPosedError
             When the prediction is ``"ambiguous"`` or ``"none"``; the message lists the candidates.
         """
-        from .errors import IllPosedError
+        from synth.errors import IllPosedError
 
         if self.status == "unique":
             return self.solutions[0]
@@ -287,7 +287,7 @@ def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
     The ranges are those of the exact polytope (``slack = 0``, up to rounding) when it is not
     empty, else those of the relaxed one. ``d = 1`` is an interval (:func:`_interval`);
     ``d >= 2`` is solved exactly by vertex and extreme-ray enumeration
-    (:func:`synth.polytope.polyhedron_ranges`): the maximum of a linear function over a
+    (:func:`synth.forward.polytope.polyhedron_ranges`): the maximum of a linear function over a
     polyhedron is attained at a vertex or is infinite along a ray, so no iterative solver is
     involved. The representative is then the centroid of the vertices.
     """
@@ -998,14 +998,14 @@ def forward_model(state: ContactState, *, tol: float = 1e-9) -> ForwardModel:
 
 
 #: Implementation :func:`predict` uses when ``method`` is not given: ``"auto"`` (the fast path of
-#: :mod:`synth.forward_fast` for ``K <= 2`` contacts, falling back to the reference
+#: :mod:`synth.forward.fast` for ``K <= 2`` contacts, falling back to the reference
 #: :class:`ForwardModel` for degenerate or borderline cases) or ``"reference"`` (always the
 #: :class:`ForwardModel`). Set from the environment variable ``SYNTH_FORWARD`` at import.
 DEFAULT_METHOD: str = os.environ.get("SYNTH_FORWARD", "auto")
 
 METHODS: tuple[str, ...] = ("auto", "reference")
 
-_fast: list[Any] = []  # synth.forward_fast.predict_fast, imported on first use (it imports this module)
+_fast: list[Any] = []  # synth.forward.fast.predict_fast, imported on first use (it imports this module)
 
 
 def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | None = None) -> Prediction:
@@ -1025,7 +1025,7 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
         Relative tolerance (default ``1e-9``) of the sign and equality tests, applied to the
         problem scaled to ``|v_c| = 1`` and ``max(diag B) = 1``.
     method : {"auto", "reference"}, optional
-        ``"auto"``: for ``K <= 2`` contacts, :func:`synth.forward_fast.predict_fast` (plain-float
+        ``"auto"``: for ``K <= 2`` contacts, :func:`synth.forward.fast.predict_fast` (plain-float
         enumeration for one command, no per-state preparation; the same result), which hands
         degenerate and borderline cases to the reference; ``"reference"``: always the prepared
         :class:`ForwardModel` (cached for the last state). Default :data:`DEFAULT_METHOD`
@@ -1046,7 +1046,7 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
     Examples
     --------
     >>> from synth import load_problem
-    >>> from synth.state import contact_state
+    >>> from synth.geometry.state import contact_state
     >>> st = contact_state(load_problem("problems/box-on-table.toml"))  # doctest: +SKIP
     >>> predict(st, [1.0, -0.5, 0.0]).status  # doctest: +SKIP
     'unique'
@@ -1055,7 +1055,7 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
     if m == "auto":
         if len(state.contacts) <= 2:
             if not _fast:
-                from .forward_fast import predict_fast
+                from synth.forward.fast import predict_fast
 
                 _fast.append(predict_fast)
             pred = _fast[0](state, v_c, tol=tol)

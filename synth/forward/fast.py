@@ -76,9 +76,9 @@ from typing import Any
 
 import numpy as np
 
-from .contact import ContactGeometry
-from .forward import GROUP_FACTOR, Prediction, Solution
-from .state import ContactState
+from synth.forward import GROUP_FACTOR, Prediction, Solution
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.state import ContactState
 
 __all__ = ["fallback_reason", "predict_fast"]
 

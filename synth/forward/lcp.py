@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
-from .state import ContactState
+from synth.errors import InputError
+from synth.geometry.state import ContactState
 
 Array = NDArray[np.float64]
 

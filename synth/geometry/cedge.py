@@ -13,12 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import vec3
-from .checks import check_instance, check_number, check_vector
-from .contact import ContactGeometry, face_line
-from .errors import IllPosedError
-from .problem import ContactSpec, Problem, check_problem, check_spec
-from .vec3 import Vec3
+from synth.checks import check_instance, check_number, check_vector
+from synth.errors import IllPosedError
+from synth.geometry import vec3
+from synth.geometry.contact import ContactGeometry, face_line
+from synth.geometry.vec3 import Vec3
+from synth.model.problem import ContactSpec, Problem, check_problem, check_spec
 
 Array = NDArray[np.float64]
 

@@ -14,10 +14,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .checks import check_instance, check_number, show
-from .errors import InputError
-from .polygon import Placement, Polygon, place
-from .problem import ContactSpec, Pose, check_pose
+from synth.checks import check_instance, check_number, show
+from synth.errors import InputError
+from synth.model.polygon import Placement, Polygon, place
+from synth.model.problem import ContactSpec, Pose, check_pose
 
 Array = NDArray[np.float64]
 
@@ -62,7 +62,7 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     rho : float
         Radius of gyration [length] (kept for a uniform signature; detection is purely geometric).
     placement : Placement, optional
-        :func:`synth.polygon.place` of the polygons at ``pose``, if already computed.
+        :func:`synth.model.polygon.place` of the polygons at ``pose``, if already computed.
     """
     del rho
     try:

@@ -8,8 +8,8 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import ContactGeometry, contact_geometry
-from .problem import ContactSpec, Pose, Problem, check_pose, check_problem, check_specs
+from synth.geometry.contact import ContactGeometry, contact_geometry
+from synth.model.problem import ContactSpec, Pose, Problem, check_pose, check_problem, check_specs
 
 Array = NDArray[np.float64]
 
@@ -45,7 +45,7 @@ class ContactState:
 
     def with_damping_scaled(self, factor: float) -> ContactState:
         """The same contacts with ``B`` scaled by ``factor`` (``B^-1`` by ``1 / factor``): the state in
-        units where the damping is of order one (the QP is posed there, :mod:`synth.synthesis`)."""
+        units where the damping is of order one (the QP is posed there, :mod:`synth.commands.qp.tracking`)."""
         out = ContactState(self.contacts, self.damping * factor, self.pose, self.rho)
         out.__dict__["W"] = self.W / factor
         return out

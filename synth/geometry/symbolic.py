@@ -12,7 +12,7 @@ expression of the generalized coordinates ``p = (x, y, q)`` with ``phi = q / rho
   ``g(p) = n_T(phi) . (m - (x, y) - R(phi) u0)``.
 
 Both are the ``g = n(phi) . (x, y) - D(phi)`` of eqs. 1-3 (zero on the C-face, positive when the
-objects are separated), but nothing here uses the closed forms of :mod:`synth.contact`; the
+objects are separated), but nothing here uses the closed forms of :mod:`synth.geometry.contact`; the
 derivatives come from CasADi's algorithmic differentiation, so they are an independent check of
 ``n'`` (eq. 6) and give the second-order shape of C-faces and C-edges.
 
@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import IllPosedError
-from .problem import ContactSpec, Problem
+from synth.errors import IllPosedError
+from synth.model.problem import ContactSpec, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     import casadi

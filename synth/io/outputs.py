@@ -23,7 +23,7 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path, PurePosixPath
 
-from .errors import InputError
+from synth.errors import InputError
 
 #: The manifest's name inside an output directory.
 MANIFEST = ".synth-manifest.json"
@@ -175,7 +175,7 @@ class OutputDir:
         return {str(g): [str(x) for x in v] for g, v in groups.items() if isinstance(v, list)}
 
     def _save(self) -> None:
-        from . import __version__
+        from synth import __version__
 
         self._groups[self.group] = list(self._files)
         doc = {"synth": __version__, "note": "files written by synth, per run; a new run of a group removes the "

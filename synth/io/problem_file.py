@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from .checks import is_number, show
-from .contact import contact_geometry
-from .detect import detect_contacts
-from .errors import ProblemFileError
-from .polygon import Polygon, penetration, polygon_defects
-from .problem import (
+from synth.checks import is_number, show
+from synth.errors import ProblemFileError
+from synth.geometry.contact import contact_geometry
+from synth.geometry.detect import detect_contacts
+from synth.model.polygon import Polygon, penetration, polygon_defects
+from synth.model.problem import (
     BODY_REACH,
     MAGNITUDE_RANGE,
     MAX_DAMPING_CONDITION,
@@ -159,7 +159,7 @@ class FieldReader:
         return table[key]
 
     def vertices(self, value: Any, field: str, tol_abs: float = 0.0) -> Polygon:
-        """``value`` as a valid counter-clockwise simple polygon (see :func:`synth.polygon.polygon_defects`) of
+        """``value`` as a valid counter-clockwise simple polygon (see :func:`synth.model.polygon.polygon_defects`) of
         at most ``MAX_VERTICES`` vertices; once the mobile polygon is known (``size``), every coordinate
         within ``WORLD_REACH * size``."""
         if not isinstance(value, list) or len(value) < 3:

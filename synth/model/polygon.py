@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .checks import check_index, check_number, show
-from .errors import InputError
+from synth.checks import check_index, check_number, show
+from synth.errors import InputError
 
 Array = NDArray[np.float64]
 

@@ -15,9 +15,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .checks import check_index, check_instance, check_number, check_vector, is_number, show
-from .errors import InputError
-from .polygon import Polygon
+from synth.checks import check_index, check_instance, check_number, check_vector, is_number, show
+from synth.errors import InputError
+from synth.model.polygon import Polygon
 
 Array = NDArray[np.float64]
 

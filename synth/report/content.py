@@ -6,8 +6,8 @@ For every problem file the report computes, at the start configuration,
   and the printed-paper variant (``closed_form_command(..., paper_literal=True)``);
 - the forward-model outcome of each (status, modes, ``v_o``, ``lam_n``, ``lam_t``) and how far the
   predicted motion is from the desired motion ``v_t``;
-- the robustness margins (:func:`synth.robustness.margins_from_state`) of the closed form and the QP;
-- the closed-loop simulation (:func:`synth.simulation.simulate`) with each method (the QP over the
+- the robustness margins (:func:`synth.certify.margins.margins_from_state`) of the closed form and the QP;
+- the closed-loop simulation (:func:`synth.analysis.simulation.simulate`) with each method (the QP over the
   problem's uncertainty set at every step when it has one, like the QP command of the tables),
 
 and writes a self-contained HTML page (``index.html``: pictures as base64 PNG data URIs, CSS
@@ -18,7 +18,7 @@ never stop the run.
 
 The analysis (:func:`analyze_problem`) returns plain data (:class:`ProblemReport`), so that
 problems can be analysed in parallel worker processes. Both renderings are made from one small
-document model (:class:`Table`, :class:`Para`, ...); HTML rendering is in :mod:`synth.report_html`.
+document model (:class:`Table`, :class:`Para`, ...); HTML rendering is in :mod:`synth.report.html`.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .outputs import OutputDir
+    from synth.io.outputs import OutputDir
 
 #: Closed-loop methods simulated for every problem.
 SIM_METHODS: tuple[str, ...] = ("closed-form", "qp")
@@ -275,10 +275,10 @@ def _floats(a: Any) -> list[float]:
 
 def _command_info(problem: Any, method: str, v_t_desired: Any, modes_desired: Sequence[str], solver: str | None,
                   with_margins: bool) -> tuple[CommandInfo, Any]:
-    """Assess one method's command (:func:`synth.assessment.assess`) and record its forward outcome and margins."""
+    """Assess one method's command (:func:`synth.analysis.assessment.assess`); record its outcome and margins."""
     import numpy as np
 
-    from .assessment import assess
+    from synth.analysis.assessment import assess
 
     info = CommandInfo(method)
     a = assess(problem, method, solver=solver, with_margins=with_margins)
@@ -318,8 +318,8 @@ def _command_info(problem: Any, method: str, v_t_desired: Any, modes_desired: Se
 
 
 def _sim_info(problem: Any, method: str, solver: str | None) -> tuple[SimInfo, Any]:
-    from .errors import SynthError
-    from .simulation import simulate
+    from synth.analysis.simulation import simulate
+    from synth.errors import SynthError
 
     t0 = time.perf_counter()
     # The QP of the report is the robust one when the problem has an uncertainty set: so is the closed loop's.
@@ -365,7 +365,7 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
     t0 = time.perf_counter()
     stem = Path(path).stem
     rep = ProblemReport(index, str(path), f"{index + 1:02d}-{slugify(stem)}", stem)
-    from .errors import SynthError
+    from synth.errors import SynthError
 
     try:
         _analyze(rep, solver, images)
@@ -380,11 +380,11 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
 def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     import numpy as np
 
-    from .command import desired_modes, desired_velocity
-    from .errors import SynthError
-    from .problem_file import load_problem
-    from .state import contact_state
-    from .synthesis import synthesize
+    from synth.commands.qp.tracking import synthesize
+    from synth.commands.result import desired_modes, desired_velocity
+    from synth.errors import SynthError
+    from synth.geometry.state import contact_state
+    from synth.io.problem_file import load_problem
 
     try:
         problem = load_problem(rep.path)
@@ -433,7 +433,7 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
 
 
 def _draw(rep: ProblemReport, problem: Any, v_t: Any, cmds: dict[str, Any], results: dict[str, Any]) -> None:
-    from . import plot
+    from synth.report import plot
 
     def attempt(name: str, make: Callable[[], Any]) -> None:
         try:
@@ -517,10 +517,10 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
             progress: bool = True) -> tuple[list[ProblemReport], int]:
     """Analyse every problem (in ``jobs`` worker processes) in input order; one stderr line each.
 
-    A Ctrl-C stops the workers at once and raises :class:`synth.pool.Interrupted` whose
+    A Ctrl-C stops the workers at once and raises :class:`synth.analysis.pool.Interrupted` whose
     ``result`` is ``(finished problems in input order, jobs)``.
     """
-    from .pool import Interrupted, deferred_sigint, process_pool
+    from synth.analysis.pool import Interrupted, deferred_sigint, process_pool
 
     paths = [str(p) for p in paths]
     n = len(paths)
@@ -573,11 +573,11 @@ def build_report(paths: Sequence[str], out_dir: str | Path | OutputDir, *, jobs:
     into ``out_dir`` (see :func:`write_report`).
 
     Returns the :class:`Report` (``files`` names what was written). On Ctrl-C the problems that
-    finished are written as a report marked partial, then :class:`synth.pool.Interrupted` is
+    finished are written as a report marked partial, then :class:`synth.analysis.pool.Interrupted` is
     raised with that :class:`Report` as its ``result``.
     """
-    from .outputs import OutputDir
-    from .pool import Interrupted
+    from synth.analysis.pool import Interrupted
+    from synth.io.outputs import OutputDir
 
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
     t0 = time.perf_counter()
@@ -600,10 +600,10 @@ def write_report(report: Report, out_dir: str | Path | OutputDir) -> dict[str, P
     atomically; a partial report says so in its title, first paragraph and JSON (``partial``).
 
     ``out_dir`` is a path (the previous report's files there are removed first) or an
-    :class:`synth.outputs.OutputDir`.
+    :class:`synth.io.outputs.OutputDir`.
     """
-    from .outputs import OutputDir
-    from .report_html import render_html
+    from synth.io.outputs import OutputDir
+    from synth.report.html import render_html
 
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
     for p in report.problems:
@@ -1200,7 +1200,7 @@ def observations(report: Report) -> list[str]:
 
 def document(report: Report) -> list[Block]:
     """The whole report as blocks: summary, observations, then one section per problem."""
-    from .robustness import MU_MAX
+    from synth.certify.margins import MU_MAX
 
     n = len(report.problems)
     blocks: list[Block] = [

@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .contact import contact_geometries
-from .problem import Pose, Problem
+from synth.geometry.contact import contact_geometries
+from synth.model.problem import Pose, Problem
 
 if TYPE_CHECKING:
-    from .simulation import SimulationResult
+    from synth.analysis.simulation import SimulationResult
 
 
 def subplots(ncols: int = 1, *, figsize: tuple[float, float], dpi: int = 110) -> tuple[Any, Any]:
@@ -101,8 +101,8 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     xy = np.array([[p.x, p.y] for p in poses])
     ax.plot(xy[:, 0], xy[:, 1], "-", color="#08519c", lw=1.0)
     scale = 0.3 * problem.size / max(1e-300, max((max(s.lam_n, default=0.0) for s in steps), default=0.0) or 1.0)
-    from .contact import contact_geometry
-    from .simulation import _key
+    from synth.analysis.simulation import _key
+    from synth.geometry.contact import contact_geometry
 
     for i in idx[:-1] if len(idx) > 1 else idx:
         if i >= len(steps):
@@ -165,7 +165,7 @@ def figure_png(fig: Any, *, dpi: int | None = None, tight: bool = False) -> byte
 
 
 def _all_specs(problem: Problem, pose: Pose) -> list[Any]:
-    from .detect import detect_contacts
+    from synth.geometry.detect import detect_contacts
 
     return detect_contacts(problem.mobile, problem.fixed, pose, 10 * problem.tol, problem.mu, problem.rho)
 

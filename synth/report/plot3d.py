@@ -2,7 +2,7 @@
 
 Drawing helpers for the notebooks (matplotlib 3-D, ``mpl_toolkits.mplot3d``), after figures 1, 2,
 5 and 6 of the paper. The geometric helpers (:func:`ruling_segment`, :func:`valid_phi_interval`)
-only use :mod:`synth.contact`; the ``draw_*`` functions take an existing 3-D axes.
+only use :mod:`synth.geometry.contact`; the ``draw_*`` functions take an existing 3-D axes.
 
 Imported lazily: ``import synth`` does not import this module nor matplotlib. All generalized
 points and vectors are shape ``(3,)`` in ``(x, y, q = rho phi)`` [length]; angles in radians.
@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contact import ContactGeometry, basic_contact
-from .problem import ContactSpec, Pose, Problem
+from synth.geometry.contact import ContactGeometry, basic_contact
+from synth.model.problem import ContactSpec, Pose, Problem
 
 Array = NDArray[np.float64]
 

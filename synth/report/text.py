@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .contact import contact_geometries
-from .problem import Problem
+from synth.geometry.contact import contact_geometries
+from synth.model.problem import Problem
 
 
 def _fmt(v: Any) -> str:
@@ -107,7 +107,7 @@ def _margin_lines(d: dict[str, Any]) -> list[str]:
 
 
 def command_text(problem: Problem, a: Any) -> str:
-    """An assessed command (:class:`synth.assessment.Assessment`): the command, its forward prediction, whether
+    """An assessed command (:class:`synth.analysis.assessment.Assessment`): the command, its forward prediction, whether
     it is guaranteed, and its margins, for the terminal."""
     cmd = a.command
     lines = [f"{problem.path}: {cmd.method}"]

@@ -1,6 +1,6 @@
 """Vectorized nominal one-contact commands for sweeps: ``synthesize_many``.
 
-For one contact, no uncertainty and the default objective, the command QP of :mod:`synth.qp`
+For one contact, no uncertainty and the default objective, the command QP of :mod:`synth.commands.qp.build`
 has its optimum where both of its terms vanish: ``v_o = v_t`` and ``lam = lam*`` (the target force
 on the desired cone edge ``d = n' - sigma mu v_f``, or ``n'`` when sticking). Its constraints
 ``lam >= 0``, ``n' . v_o = 0`` and ``sigma v_f . v_o >= 0`` hold there by construction, so that
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import STICK_REL_TOL
-from .state import ContactState
+from synth.commands.result import STICK_REL_TOL
+from synth.geometry.state import ContactState
 
 Array = NDArray[np.float64]
 

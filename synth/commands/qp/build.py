@@ -19,8 +19,8 @@ sliding, the optimum is ``v_c = v_t - push * unit(...)``: the closed form of Pro
 sticking contact the QP aims at the cone's axis ``n'``, where Prop. 6 pushes along its edge ``e_plus``,
 which leaves no friction margin.)
 
-The single-scenario QP at control rate is in :mod:`synth.qp_nominal`; solving and checking any of
-them is :mod:`synth.qp_solve`.
+The single-scenario QP at control rate is in :mod:`synth.commands.qp.nominal`; solving and checking any of
+them is :mod:`synth.commands.qp.solve`.
 """
 
 from __future__ import annotations
@@ -34,10 +34,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import vec3
-from .command import PRESS_TOL, SLIDING_SENSE
-from .errors import IllPosedError
-from .state import ContactState
+from synth.commands.result import PRESS_TOL, SLIDING_SENSE
+from synth.errors import IllPosedError
+from synth.geometry import vec3
+from synth.geometry.state import ContactState
 
 Array = NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """The nominal (single-scenario) command QP, posed in ``y = (v_o, lam)`` and built on plain floats.
 
-The same QP as ``build_command_qp([state], ...)`` (:mod:`synth.qp`) through the invertible map
+The same QP as ``build_command_qp([state], ...)`` (:mod:`synth.commands.qp.build`) through the invertible map
 ``x = (v_c, lam) = T y``; its objective is diagonal there and each constraint involves ``v_o`` or
 ``lam`` alone, so a per-modes template (constant entries, index arrays) makes the build a copy and
 one indexed assignment. This is the control-rate path of :func:`synth.synthesize`.
@@ -15,8 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import SLIDING_SENSE
-from .qp import (
+from synth.commands.qp.build import (
     PRESS_TOL,
     Array,
     Column,
@@ -28,7 +27,8 @@ from .qp import (
     force_columns,
     target_split,
 )
-from .state import ContactState
+from synth.commands.result import SLIDING_SENSE
+from synth.geometry.state import ContactState
 
 
 def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, targets: Array, *, push: float,
@@ -92,7 +92,7 @@ def nominal_parts(state: ContactState, modes: tuple[str, ...], vt: tuple[float, 
     """The nominal QP's arrays on plain floats (the control-rate path), one pass over the contacts.
 
     Without ``targets`` they are :func:`force_targets` with weights ``beta``. ``W_rows`` replaces
-    ``state.W_rows`` (``B^-1``), e.g. by ``B^-1`` in normalized units (:mod:`synth.synthesis`).
+    ``state.W_rows`` (``B^-1``), e.g. by ``B^-1`` in normalized units (:mod:`synth.commands.qp.tracking`).
     Raises IllPosedError (see :func:`check_presses`) for one sliding contact whose reaction does not
     press it, or two whose reactions can never press either (:func:`check_pair_presses`).
     """

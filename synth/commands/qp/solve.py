@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .command import SolverInfo
-from .errors import SolverError
-from .qp import Array, CommandQP
+from synth.commands.qp.build import Array, CommandQP
+from synth.commands.result import SolverInfo
+from synth.errors import SolverError
 
 #: Default backend: dense, active-set, exact.
 DEFAULT_SOLVER = "daqp"

@@ -1,6 +1,6 @@
 """The QP synthesizer: ``synthesize(problem) -> Command``.
 
-Nominal problems get the QP of :mod:`synth.qp` over one scenario; problems with
+Nominal problems get the QP of :mod:`synth.commands.qp.build` over one scenario; problems with
 ``[uncertainty]`` get it over every vertex of the uncertainty box with minimum normal-force and
 sliding-speed margins. Two contacts under uncertainty (or ``maximize_margin=True``, or by default
 when the plain command's outcome is ambiguous) first choose
@@ -17,13 +17,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import vec3
-from .checks import check_number
-from .command import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
-from .errors import IllPosedError, InfeasibleError, InputError, SolverError
-from .forward import predict as _forward_predict
-from .problem import ContactSpec, Pose, Problem, Uncertainty
-from .qp import (
+from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
+from synth.checks import check_number
+from synth.commands.qp.build import (
     CommandQP,
     build_command_qp,
     check_pair_presses,
@@ -32,10 +28,14 @@ from .qp import (
     force_targets,
     reaction_columns,
 )
-from .qp_nominal import build_nominal_qp_t, nominal_parts
-from .qp_solve import solve_daqp, solve_qp
-from .scenarios import Scenario, perturb_state, vertex_scenarios
-from .state import ContactState, contact_state
+from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
+from synth.commands.qp.solve import solve_daqp, solve_qp
+from synth.commands.result import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
+from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError
+from synth.forward import predict as _forward_predict
+from synth.geometry import vec3
+from synth.geometry.state import ContactState, contact_state
+from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
 
 Array = NDArray[np.float64]
 
@@ -158,8 +158,8 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
 
 def check_well_posed(state: ContactState, modes: tuple[str, ...]) -> None:
     """Raise IllPosedError when no command can give the desired sliding modes a unique outcome: one sliding
-    contact not pressed by its own reaction (:func:`synth.qp.check_presses`), or two sliding contacts that
-    can never be pressed together (:func:`synth.qp.check_pair_presses`)."""
+    contact not pressed by its own reaction (:func:`synth.commands.qp.build.check_presses`), or two sliding
+    contacts that can never be pressed together (:func:`synth.commands.qp.build.check_pair_presses`)."""
     W = state.W
     slides = [k for k, m in enumerate(modes) if SLIDING_SENSE[m] != 0]
     ds: list[vec3.Vec3] = []
@@ -188,7 +188,7 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     The QP is posed in normalized units (:func:`_units`: velocities by ``max(speed, push)``, forces by
     ``max(diag B) max(speed, push)``), so that its conditioning and its KKT check do not depend on the
     scale of ``B`` or of the lengths. With daqp (the default) it goes from
-    :func:`synth.qp_nominal.nominal_parts` straight to the solver; other backends get the same QP as a
+    :func:`synth.commands.qp.nominal.nominal_parts` straight to the solver; other backends get the same QP as a
     :class:`CommandQP` through :func:`solve_qp`.
     """
     v_tt, modes = _desired(state, p2, speed, tol)
@@ -490,7 +490,7 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
     objective : {"tracking", "max-margin"}
         ``"tracking"`` (default): the QP above, which follows the desired motion and meets its margins.
         ``"max-margin"``: the command with the largest certified uncertainty scale within the push budget
-        (:func:`synth.max_margin.max_margin_command`; slower: seconds), over ``[uncertainty]`` or the
+        (:func:`synth.commands.max_margin.max_margin_command`; slower: seconds), over ``[uncertainty]`` or the
         default set.
 
     Returns
@@ -514,7 +514,7 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
                             f"{len(state.contacts)}")
     c = problem.command
     if objective == "max-margin":
-        from .max_margin import max_margin_command
+        from synth.commands.max_margin import max_margin_command
 
         return max_margin_command(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
                                   uncertainty=None if nominal else problem.uncertainty, size=problem.size,
