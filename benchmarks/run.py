@@ -30,8 +30,8 @@ from synth.commands.qp.batch import ContactArrays, synthesize_many
 from synth.commands.qp.build import build_command_qp, force_targets
 from synth.commands.qp.solve import solve_qp
 from synth.commands.qp.tracking import synthesize_from_state
-from synth.commands.result import desired_modes, desired_velocity
 from synth.forward import predict  # noqa: E402
+from synth.geometry.desired import desired_modes, desired_velocity
 from synth.geometry.state import contact_state
 
 

@@ -12,11 +12,9 @@ import reprlib
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.errors import InputError
-
-Array = NDArray[np.float64]
 
 #: Most worker processes one call may start (``sweep(workers=...)``, ``synth compare --jobs``).
 MAX_PROCESSES = 256

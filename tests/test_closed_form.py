@@ -10,8 +10,8 @@ from hypothesis import assume, given, settings
 
 from synth import IllPosedError, make_problem
 from synth.commands.closed_form import closed_form_command, closed_form_from_state
-from synth.commands.result import desired_velocity
 from synth.forward import predict
+from synth.geometry.desired import desired_velocity
 from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, box_problem, rot, scenarios

@@ -137,7 +137,7 @@ def _two_contacts_any_b(draw):
 def test_no_false_refusal_with_two_sliding_contacts(pr):
     """Whenever a grid over the force split v_c = v_t - B^-1 (l_1 d_1 + l_2 d_2) finds a unique outcome in the
     desired (sliding) modes, the QP does not refuse, and its own command is unique and desired too."""
-    from synth.commands.result import SLIDING_SENSE, desired_modes, desired_velocity
+    from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity
 
     st_ = contact_state(pr)
     try:

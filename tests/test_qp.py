@@ -13,7 +13,7 @@ from synth import IllPosedError, SolverError
 from synth.commands.qp.build import build_command_qp, force_targets
 from synth.commands.qp.nominal import build_nominal_qp
 from synth.commands.qp.solve import kkt_residuals, solve_qp
-from synth.commands.result import desired_modes, desired_velocity
+from synth.geometry.desired import desired_modes, desired_velocity
 from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, scenarios

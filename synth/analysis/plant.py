@@ -34,15 +34,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.analysis.simulation import penetration_depth
 from synth.analysis.task import Task
 from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometry
 from synth.model.polygon import Polygon
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
-
-Array = NDArray[np.float64]
 
 
 def _rot(a: float) -> Array:

@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.checks import check_choice, check_count, check_instance, check_number, check_vector
 from synth.commands.closed_form import closed_form_from_state
 from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError, SynthError
@@ -34,8 +34,6 @@ from synth.geometry.state import ContactState
 from synth.io.progress import Progress
 from synth.model.polygon import Placement, deepest_inside, place
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
-
-Array = NDArray[np.float64]
 
 #: Most control steps of one simulation (``max_steps``).
 MAX_STEPS = 10**8

@@ -31,11 +31,9 @@ import itertools
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.geometry.state import ContactState
-
-Array = NDArray[np.float64]
 
 SEP, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
 

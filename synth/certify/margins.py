@@ -39,17 +39,15 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.certify.breakpoints import mu_breakpoints
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.checks import check_vector
-from synth.commands.result import desired_modes, desired_velocity, sliding_sense
 from synth.forward import Prediction, Solution, predict
+from synth.geometry.desired import desired_modes, desired_velocity, sliding_sense
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import Problem, Uncertainty
-
-Array = NDArray[np.float64]
 
 #: Largest friction coefficient searched [-].
 MU_MAX = 10.0

@@ -14,13 +14,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from synth.geometry.contact import ContactGeometry, ContactScalars
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -20,15 +20,14 @@ with its round-off.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-from synth.commands.result import PRESS_TOL, Command, desired_velocity_t, mode_of_slip
+from synth._types import Array
+from synth.commands.result import PRESS_TOL, Command
 from synth.errors import IllPosedError
 from synth.geometry import vec3
+from synth.geometry.desired import desired_velocity_t, mode_of_slip
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import ContactSpec, Pose, Problem
-
-Array = NDArray[np.float64]
 
 
 def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: float,

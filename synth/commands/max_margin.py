@@ -33,16 +33,15 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.certify.margins import UncertaintyBox, certified_scale, desired_solution, uncertainty_box
-from synth.commands.result import SLIDING_SENSE, Command, desired_modes, desired_velocity_t
+from synth.commands.result import Command
 from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from synth.forward import predict
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_t
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
-
-Array = NDArray[np.float64]
 
 
 def _directions(modes: tuple[str, ...], mu: list[float]) -> list[list[float]]:

@@ -58,13 +58,11 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.errors import InputError
 from synth.forward.polytope import polyhedron_ranges
 from synth.geometry.state import ContactState
-
-Array = NDArray[np.float64]
 
 #: Contact-mode labels, indexed by the mode codes used internally.
 MODES: tuple[str, ...] = ("separate", "stick", "slide+", "slide-")

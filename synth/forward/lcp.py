@@ -33,12 +33,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.errors import InputError
 from synth.geometry.state import ContactState
-
-Array = NDArray[np.float64]
 
 #: Largest number of contacts accepted (``2**(4K)`` index sets).
 MAX_CONTACTS = 3

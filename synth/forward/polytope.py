@@ -42,7 +42,7 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-Array = NDArray[np.float64]
+from synth._types import Array
 
 __all__ = ["PolyhedronRanges", "polyhedron_ranges"]
 

@@ -11,16 +11,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array, Vec3
 from synth.checks import check_instance, check_number, check_vector
 from synth.errors import IllPosedError
 from synth.geometry import vec3
 from synth.geometry.contact import ContactGeometry, face_line
-from synth.geometry.vec3 import Vec3
 from synth.model.problem import ContactSpec, Problem, check_problem, check_spec
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

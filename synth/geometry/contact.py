@@ -17,15 +17,12 @@ from functools import cached_property
 from typing import Literal, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array, Vec3
 from synth.checks import check_choice, check_index, check_instance, check_number, show
 from synth.errors import InputError
-from synth.geometry.vec3 import Vec3
 from synth.model.polygon import Polygon
 from synth.model.problem import MU_MAX, ContactSpec, Pose, Problem, check_pose, check_problem, check_rho, check_spec
-
-Array = NDArray[np.float64]
 
 
 def _unit(v: Array) -> Array:

@@ -12,14 +12,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.checks import check_instance, check_number, show
 from synth.errors import InputError
 from synth.model.polygon import Placement, Polygon, place
 from synth.model.problem import ContactSpec, Pose, check_pose
-
-Array = NDArray[np.float64]
 
 
 def _candidates(pts: Array, poly: Polygon, tol: float) -> list[tuple[int, int]]:

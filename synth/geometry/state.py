@@ -6,12 +6,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.geometry.contact import ContactGeometry, contact_geometry
 from synth.model.problem import ContactSpec, Pose, Problem, check_pose, check_problem, check_specs
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

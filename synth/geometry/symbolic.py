@@ -28,15 +28,15 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from synth._types import Array
 from synth.errors import IllPosedError
 from synth.model.problem import ContactSpec, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     import casadi
 
-Array = NDArray[np.float64]
 
 
 def _gap_expression(problem: Problem, spec: ContactSpec, X: Any) -> Any:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-Vec3 = tuple[float, float, float]
+from synth._types import Vec3
 
 
 def dot(a: Vec3, b: Vec3) -> float:

@@ -15,10 +15,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.checks import check_index, check_number, show
 from synth.errors import InputError
-
-Array = NDArray[np.float64]
 
 
 def _cross2(a: Array, b: Array) -> float:

@@ -13,13 +13,11 @@ from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.checks import check_index, check_instance, check_number, check_vector, is_number, show
 from synth.errors import InputError
 from synth.model.polygon import Polygon
-
-Array = NDArray[np.float64]
 
 # ---------------------------------------------------------------- valid ranges (docs/problem-format.md)
 # Lengths are relative to ``size``, the mobile polygon's diameter, so that the ranges do not depend on the

@@ -381,8 +381,8 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     import numpy as np
 
     from synth.commands.qp.tracking import synthesize
-    from synth.commands.result import desired_modes, desired_velocity
     from synth.errors import SynthError
+    from synth.geometry.desired import desired_modes, desired_velocity
     from synth.geometry.state import contact_state
     from synth.io.problem_file import load_problem
 

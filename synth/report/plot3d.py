@@ -15,12 +15,11 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from synth._types import Array
 from synth.geometry.contact import ContactGeometry, basic_contact
 from synth.model.problem import ContactSpec, Pose, Problem
-
-Array = NDArray[np.float64]
 
 
 def _rot(phi: float) -> Array:

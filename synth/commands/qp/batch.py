@@ -19,12 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
-from synth.commands.result import STICK_REL_TOL
+from synth._types import Array
+from synth.geometry.desired import STICK_REL_TOL
 from synth.geometry.state import ContactState
-
-Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

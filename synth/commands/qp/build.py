@@ -34,12 +34,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from synth.commands.result import PRESS_TOL, SLIDING_SENSE
+from synth._types import Array
+from synth.commands.result import PRESS_TOL
 from synth.errors import IllPosedError
 from synth.geometry import vec3
+from synth.geometry.desired import SLIDING_SENSE
 from synth.geometry.state import ContactState
 
-Array = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class Column:
@@ -298,7 +299,6 @@ def _layout(modes: tuple[str, ...], S: int) -> _Layout:
         tuple(Column(s, k, kind, 3 + s * m + j) for s in range(S) for j, (k, kind) in enumerate(kinds)))
 
 
-WRows = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
 def check_presses(k: int, mode: str, n_W_d: float, scale: float = 1.0) -> None:

@@ -15,19 +15,18 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from synth._types import Array, WRows
 from synth.commands.qp.build import (
     PRESS_TOL,
-    Array,
     Column,
     CommandQP,
-    WRows,
     bounds_and_sense,
     check_pair_presses,
     check_presses,
     force_columns,
     target_split,
 )
-from synth.commands.result import SLIDING_SENSE
+from synth.geometry.desired import SLIDING_SENSE
 from synth.geometry.state import ContactState
 
 

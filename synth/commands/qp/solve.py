@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from synth.commands.qp.build import Array, CommandQP
+from synth._types import Array
+from synth.commands.qp.build import CommandQP
 from synth.commands.result import SolverInfo
 from synth.errors import SolverError
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
 from synth.checks import check_number
 from synth.commands.qp.build import (
@@ -30,14 +30,13 @@ from synth.commands.qp.build import (
 )
 from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
 from synth.commands.qp.solve import solve_daqp, solve_qp
-from synth.commands.result import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
+from synth.commands.result import Command, SolverInfo
 from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError
 from synth.forward import predict as _forward_predict
 from synth.geometry import vec3
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_t
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
-
-Array = NDArray[np.float64]
 
 #: The objectives of :func:`synthesize`.
 OBJECTIVES = ("tracking", "max-margin")
