@@ -17,8 +17,8 @@ if TYPE_CHECKING:
     from synth.analysis.simulation import SimulationResult, simulate
     from synth.certify.margins import Margins, margins
     from synth.commands.closed_form import closed_form_command
-    from synth.commands.qp.tracking import synthesize
     from synth.commands.result import Command, SolverInfo
+    from synth.commands.synthesize import synthesize
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
     from synth.forward import Prediction, Solution, predict
     from synth.geometry.cedge import CEdgeSection, c_edge_section, c_edge_tangent
@@ -66,7 +66,7 @@ _LAZY = {
     "margins": "certify.margins",
     "predict": "forward",
     "simulate": "analysis.simulation",
-    "synthesize": "commands.qp.tracking",
+    "synthesize": "commands.synthesize",
 }
 
 

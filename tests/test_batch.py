@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from synth import IllPosedError
 from synth.commands.qp.batch import ContactArrays, synthesize_many
-from synth.commands.qp.tracking import synthesize
+from synth.commands.synthesize import synthesize
 from synth.geometry.state import contact_state
 
 from .strategies import SETTINGS, scenarios

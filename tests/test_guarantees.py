@@ -15,7 +15,7 @@ from synth import load_problem
 from synth.certify.margins import guaranteed, margins_from_state, uncertainty_box
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.commands.closed_form import closed_form_command
-from synth.commands.qp.tracking import synthesize
+from synth.commands.synthesize import synthesize
 from synth.errors import SynthError
 from synth.forward import predict
 from synth.geometry.state import contact_state

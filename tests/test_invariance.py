@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from synth import load_problem
 from synth.commands.closed_form import closed_form_command
-from synth.commands.qp.tracking import synthesize
+from synth.commands.synthesize import synthesize
 from synth.errors import SynthError
 from synth.io.problem_file import make_problem, read_toml
 from synth.model.polygon import Polygon

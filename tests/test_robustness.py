@@ -13,7 +13,7 @@ from synth import load_problem
 from synth.certify.margins import margins, margins_from_state
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.commands.closed_form import closed_form_command
-from synth.commands.qp.tracking import synthesize
+from synth.commands.synthesize import synthesize
 from synth.forward import predict
 from synth.geometry.state import contact_state
 

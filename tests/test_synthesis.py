@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from synth import IllPosedError, InfeasibleError, SolverError, load_problem
 from synth.certify.scenarios import perturb_state, sample_scenarios
 from synth.commands.closed_form import closed_form_command
-from synth.commands.qp.tracking import synthesize
+from synth.commands.synthesize import synthesize
 from synth.forward import predict
 from synth.geometry.state import contact_state
 from synth.model.problem import Uncertainty

@@ -30,7 +30,7 @@ def make_command(problem: Problem, method: str, *, solver: str | None = None, no
     QP (robust over ``[uncertainty]`` unless ``nominal``); ``"max-margin"``: the margin-first command.
     """
     from synth.commands.closed_form import closed_form_command
-    from synth.commands.qp.tracking import synthesize
+    from synth.commands.synthesize import synthesize
     from synth.errors import InputError
 
     if method == "closed-form":

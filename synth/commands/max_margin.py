@@ -36,6 +36,8 @@ import numpy as np
 
 from synth._types import Array
 from synth.certify.margins import UncertaintyBox, certified_scale, desired_solution, uncertainty_box
+from synth.commands.closed_form import closed_form_from_state
+from synth.commands.qp.tracking import synthesize_from_state
 from synth.commands.result import Command
 from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from synth.forward import predict
@@ -110,9 +112,6 @@ def max_margin_command(state: ContactState, p2: Array, *, speed: float, push: fl
     IllPosedError
         When no candidate can be formed (at the goal, degenerate C-edge).
     """
-    from synth.commands.closed_form import closed_form_from_state
-    from synth.commands.qp.tracking import synthesize_from_state
-
     pose = state.pose
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))

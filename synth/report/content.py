@@ -380,7 +380,7 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
 def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     import numpy as np
 
-    from synth.commands.qp.tracking import synthesize
+    from synth.commands.synthesize import synthesize
     from synth.errors import SynthError
     from synth.geometry.desired import desired_modes, desired_velocity
     from synth.geometry.state import contact_state

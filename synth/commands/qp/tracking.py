@@ -18,7 +18,6 @@ import numpy as np
 
 from synth._types import Array
 from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
-from synth.checks import check_number
 from synth.commands.qp.build import (
     CommandQP,
     build_command_qp,
@@ -31,15 +30,12 @@ from synth.commands.qp.build import (
 from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
 from synth.commands.qp.solve import solve_daqp, solve_qp
 from synth.commands.result import Command, SolverInfo
-from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError
+from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
 from synth.geometry import vec3
 from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_t
-from synth.geometry.state import ContactState, contact_state
-from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
-
-#: The objectives of :func:`synthesize`.
-OBJECTIVES = ("tracking", "max-margin")
+from synth.geometry.state import ContactState
+from synth.model.problem import Uncertainty
 
 
 def _fibonacci_sphere(n: int) -> Array:
@@ -452,74 +448,3 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
     return cmd
 
 
-def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False,
-               maximize_margin: bool | None = None,
-               pose: Pose | None = None, contacts: tuple[ContactSpec, ...] | None = None, force_weight: float = 0.1,
-               force_margin: float = 0.2, slide_margin: float = 0.2, predict: bool = True,
-               require_unique: bool = True, objective: str = "tracking") -> Command:
-    """The QP command for ``problem`` at ``pose`` (default: the start).
-
-    Parameters
-    ----------
-    problem : Problem
-        The problem (contacts, damping, command, uncertainty).
-    solver : str, optional
-        qpsolvers backend name (default ``"daqp"``).
-    nominal : bool
-        Ignore ``[uncertainty]``.
-    maximize_margin : bool or None
-        Choose the force split and push to maximize the smallest normal force and exclude jamming
-        (two contacts). ``None`` (default): on for two contacts under uncertainty, and for two
-        nominal contacts whose plain command has an ambiguous forward outcome (it could also jam);
-        ``False``: never (the plain QP, equal to the closed form for ``B = b I``).
-    force_weight : float
-        Weight of the force targets against velocity tracking.
-    force_margin : float
-        Under uncertainty, minimum normal force as a fraction of its target.
-    slide_margin : float
-        Under uncertainty, minimum sliding speed in the intended sense as a fraction of the nominal one.
-    require_unique : bool
-        With margin maximization, raise when the forward outcome cannot be made unique.
-    pose : Pose, optional
-        Configuration (default: the start).
-    contacts : tuple of ContactSpec, optional
-        Contacts to maintain (default: the problem's).
-    predict : bool
-        Attach the forward-model outcome.
-    objective : {"tracking", "max-margin"}
-        ``"tracking"`` (default): the QP above, which follows the desired motion and meets its margins.
-        ``"max-margin"``: the command with the largest certified uncertainty scale within the push budget
-        (:func:`synth.commands.max_margin.max_margin_command`; slower: seconds), over ``[uncertainty]`` or the
-        default set.
-
-    Returns
-    -------
-    Command
-        ``method == "qp"`` (``"max-margin"`` for that objective), with the solver's status and residuals
-        and the forward prediction.
-
-    Raises
-    ------
-    IllPosedError, InfeasibleError, SolverError
-    """
-    if objective not in OBJECTIVES:
-        raise InputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    state = contact_state(problem, pose, contacts)
-    check_number(force_weight, "force_weight", 0.0, lo_open=True)
-    check_number(force_margin, "force_margin", 0.0, 1.0, why="a fraction of the target normal force")
-    check_number(slide_margin, "slide_margin", 0.0, 1.0, why="a fraction of the nominal sliding speed")
-    if not 1 <= len(state.contacts) <= 2:
-        raise IllPosedError(f"{problem.path}: the synthesizer needs one or two contacts, this situation has "
-                            f"{len(state.contacts)}")
-    c = problem.command
-    if objective == "max-margin":
-        from synth.commands.max_margin import max_margin_command
-
-        return max_margin_command(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
-                                  uncertainty=None if nominal else problem.uncertainty, size=problem.size,
-                                  solver=solver, tol=problem.tol, predict_outcome=predict)
-    return synthesize_from_state(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
-                                 uncertainty=None if nominal else problem.uncertainty, solver=solver,
-                                 maximize_margin=maximize_margin, force_weight=force_weight,
-                                 force_margin=force_margin, slide_margin=slide_margin, tol=problem.tol,
-                                 predict=predict, require_unique=require_unique)
