@@ -26,9 +26,9 @@ from synth import Uncertainty, load_problem  # noqa: E402
 from synth.analysis.simulation import simulate
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.commands.closed_form import closed_form_from_state
+from synth.commands.qp.backends import solve_qp
 from synth.commands.qp.batch import ContactArrays, synthesize_many
 from synth.commands.qp.build import build_command_qp, force_targets
-from synth.commands.qp.solve import solve_qp
 from synth.commands.qp.tracking import synthesize_from_state
 from synth.forward import predict  # noqa: E402
 from synth.geometry.desired import desired_modes, desired_velocity

@@ -10,9 +10,10 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import IllPosedError, SolverError
+from synth.commands.qp.backends import solve_qp
 from synth.commands.qp.build import build_command_qp, force_targets
+from synth.commands.qp.kkt import kkt_residuals
 from synth.commands.qp.nominal import build_nominal_qp
-from synth.commands.qp.solve import kkt_residuals, solve_qp
 from synth.geometry.desired import desired_modes, desired_velocity
 from synth.geometry.state import contact_state
 

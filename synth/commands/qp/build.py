@@ -20,7 +20,7 @@ sticking contact the QP aims at the cone's axis ``n'``, where Prop. 6 pushes alo
 which leaves no friction margin.)
 
 The single-scenario QP at control rate is in :mod:`synth.commands.qp.nominal`; solving and checking any of
-them is :mod:`synth.commands.qp.solve`.
+them is :mod:`synth.commands.qp.backends` (with the check of :mod:`synth.commands.qp.kkt`).
 """
 
 from __future__ import annotations

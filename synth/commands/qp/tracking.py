@@ -18,6 +18,7 @@ import numpy as np
 
 from synth._types import Array
 from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
+from synth.commands.qp.backends import solve_qp, stacked
 from synth.commands.qp.build import (
     CommandQP,
     build_command_qp,
@@ -28,7 +29,6 @@ from synth.commands.qp.build import (
     reaction_columns,
 )
 from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
-from synth.commands.qp.solve import solve_daqp, solve_qp
 from synth.commands.result import Command, SolverInfo
 from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
@@ -192,11 +192,12 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     iv = 1.0 / v
     vtn = (v_tt[0] * iv, v_tt[1] * iv, v_tt[2] * iv)
     Wn = tuple((r[0] * b, r[1] * b, r[2] * b) for r in state.W_rows)  # B^-1 in normalized units
-    if solver is None or solver == "daqp":
+    fast = stacked(solver)  # a backend that takes the stacked arrays (daqp) gets them straight from the lists
+    if fast is not None:
         pa = nominal_parts(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                            W_rows=Wn)  # type: ignore[arg-type]
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
-        _, xl, info = solve_daqp(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
+        _, xl, info = fast(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
         qp = build_nominal_qp_t(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                                 W_rows=Wn)  # type: ignore[arg-type]
