@@ -33,8 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from synth import make_problem
-from synth.forward import ForwardModel, predict
+from synth.forward import predict
 from synth.forward.fast import fallback_reason
+from synth.forward.reference import ForwardModel
 from synth.geometry.state import ContactState, contact_state
 from synth.io.problem_file import load_problem
 

@@ -20,7 +20,8 @@ if TYPE_CHECKING:
     from synth.commands.result import Command, SolverInfo
     from synth.commands.synthesize import synthesize
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
-    from synth.forward import Prediction, Solution, predict
+    from synth.forward import predict
+    from synth.forward.results import Prediction, Solution
     from synth.geometry.cedge import CEdgeSection, c_edge_section, c_edge_tangent
     from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
     from synth.geometry.detect import detect_contacts
@@ -44,11 +45,11 @@ _LAZY = {
     "Margins": "certify.margins",
     "Polygon": "model.polygon",
     "Pose": "model.problem",
-    "Prediction": "forward",
+    "Prediction": "forward.results",
     "Problem": "model.problem",
     "ProblemFileError": "errors",
     "SimulationResult": "analysis.simulation",
-    "Solution": "forward",
+    "Solution": "forward.results",
     "SolverError": "errors",
     "SolverInfo": "commands.result",
     "SynthError": "errors",

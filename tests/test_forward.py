@@ -17,8 +17,10 @@ from numpy.typing import NDArray
 
 from synth import make_problem
 from synth.errors import IllPosedError, InputError, SynthError
-from synth.forward import ForwardModel, Prediction, Solution, predict
+from synth.forward import predict
 from synth.forward.lcp import solve_all
+from synth.forward.reference import ForwardModel
+from synth.forward.results import Prediction, Solution
 from synth.geometry.contact import ContactGeometry, basic_contact
 from synth.geometry.state import ContactState, contact_state
 from synth.model.polygon import Polygon

@@ -14,10 +14,12 @@ import pytest
 from numpy.typing import NDArray
 
 import synth.forward as forward
-import synth.forward.fast as forward_fast
+import synth.forward.fast_systems as fast_systems
 from synth.errors import InputError
-from synth.forward import ForwardModel, Prediction, Solution, predict
+from synth.forward import predict
 from synth.forward.fast import fallback_reason, predict_fast
+from synth.forward.reference import ForwardModel
+from synth.forward.results import Prediction, Solution
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
@@ -173,7 +175,7 @@ def test_fast_path_equals_reference_on_the_named_cases() -> None:
 @pytest.mark.slow
 def test_generic_inverse_path_equals_reference(monkeypatch: pytest.MonkeyPatch) -> None:
     """With the determinant bounds disabled every assignment is decided from its explicit inverse."""
-    monkeypatch.setattr(forward_fast, "_CHEAP", False)
+    monkeypatch.setattr(fast_systems, "_CHEAP", False)
     rng = np.random.default_rng(77)
     n = 0
     for state in states(rng, 200):

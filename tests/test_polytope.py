@@ -19,8 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from synth.forward import _polytope
-from synth.forward.polytope import polyhedron_ranges
+from synth.forward.polytope import _polytope, polyhedron_ranges
 
 from .strategies import SETTINGS
 

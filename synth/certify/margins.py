@@ -44,7 +44,8 @@ from synth._types import Array
 from synth.certify.breakpoints import mu_breakpoints
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.checks import check_vector
-from synth.forward import Prediction, Solution, predict
+from synth.forward import predict
+from synth.forward.results import Prediction, Solution
 from synth.geometry.desired import desired_modes, desired_velocity, sliding_sense
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import Problem, Uncertainty

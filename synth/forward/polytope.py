@@ -210,3 +210,91 @@ def polyhedron_ranges(c0: Array, Cn: Array, obj0: Array, objd: Array) -> Polyhed
     V.setflags(write=False)
     R.setflags(write=False)
     return PolyhedronRanges(lo, hi, V.mean(axis=0), V, R, Lin)
+
+
+def _polytope(c0: Array, Cn: Array, obj0: Array, objd: Array,
+              slack: Array) -> tuple[Array, Array, Array] | None:
+    """Ranges of ``obj0 + objd @ y`` over ``{y : c0 + Cn @ y >= -slack}``.
+
+    Parameters
+    ----------
+    c0 : array (m,)
+        Constant part of the ``m`` constraints.
+    Cn : array (m, d)
+        Their linear part in the ``d`` free parameters.
+    obj0 : array (p,)
+        Constant part of the ``p`` affine objectives.
+    objd : array (p, d)
+        Their linear part.
+    slack : array (m,)
+        Tolerance of each constraint.
+
+    Returns
+    -------
+    (lo, hi, y) or None
+        ``lo``, ``hi`` shape (p,) (``-inf`` / ``inf`` for unbounded ends) and a representative
+        feasible ``y`` (d,); ``None`` when the polytope is empty.
+
+    The ranges are those of the exact polytope (``slack = 0``, up to rounding) when it is not
+    empty, else those of the relaxed one. ``d = 1`` is an interval (:func:`_interval`);
+    ``d >= 2`` is solved exactly by vertex and extreme-ray enumeration
+    (:func:`synth.forward.polytope.polyhedron_ranges`): the maximum of a linear function over a
+    polyhedron is attained at a vertex or is infinite along a ray, so no iterative solver is
+    involved. The representative is then the centroid of the vertices.
+    """
+    d = Cn.shape[1]
+    if d == 0:
+        if np.all(c0 >= -slack):
+            return obj0.copy(), obj0.copy(), np.zeros(0)
+        return None
+    if d == 1:
+        iv = _interval(c0.tolist(), Cn[:, 0].tolist(), slack.tolist())
+        if iv is None:
+            return None
+        lo, hi = iv
+        if math.isfinite(lo) and math.isfinite(hi):
+            y = 0.5 * (lo + hi)
+        elif math.isfinite(lo):
+            y = lo
+        elif math.isfinite(hi):
+            y = hi
+        else:
+            y = 0.0
+        el = objd[:, 0].tolist()
+        etiny = 1e-13 * max([1.0] + [abs(x) for x in el])
+        los, his = [], []
+        for b0, e in zip(obj0.tolist(), el, strict=True):
+            if abs(e) <= etiny:
+                los.append(b0)
+                his.append(b0)
+            else:
+                u, w = b0 + e * lo, b0 + e * hi
+                los.append(min(u, w))
+                his.append(max(u, w))
+        return np.array(los), np.array(his), np.array([y])
+    for c in (c0, c0 + slack):
+        res = polyhedron_ranges(c, Cn, obj0, objd)
+        if res is not None:
+            return res.lo, res.hi, res.point
+    return None
+
+
+def _interval(c0: list[float], a: list[float], slack: list[float]) -> tuple[float, float] | None:
+    """``{y : c0_i + a_i y >= 0}`` as ``(lo, hi)`` if non-empty, else the same within ``slack``, else ``None``."""
+    tiny = 1e-13 * max([1.0] + [abs(x) for x in a])
+    for relax in (False, True):
+        lo, hi = -math.inf, math.inf
+        empty = False
+        for ci, ai, si in zip(c0, a, slack, strict=True):
+            t = si if relax else 0.0
+            if abs(ai) <= tiny:
+                if ci < -si:  # a row without y: tested within its slack
+                    empty = True
+                    break
+            elif ai > 0:
+                lo = max(lo, (-t - ci) / ai)
+            else:
+                hi = min(hi, (-t - ci) / ai)
+        if not empty and lo <= hi:
+            return lo, hi
+    return None
