@@ -181,7 +181,7 @@ def _out_dir(path: str | None, group: str, keep: Sequence[str] = ()) -> Any:
 def cmd_compare(args: argparse.Namespace) -> int:
     """The comparison report: closed form, QP and paper-literal commands over problem files."""
     from synth.analysis.pool import Interrupted
-    from synth.report.content import build_report
+    from synth.report.run import build_report
 
     out = _out_dir(args.out, "compare")
     try:

@@ -107,7 +107,7 @@ def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
 
 def test_every_report_file_is_renamed_into_place(tmp_path, monkeypatch):
     """index.html, report.md, report.json and every picture of `compare` are written through a temporary file."""
-    from synth.report.content import Report, run_all, write_report
+    from synth.report.run import Report, run_all, write_report
 
     reps, jobs = run_all([str(CHAMFER)], jobs=1, progress=False)
     calls = _record_replaces(monkeypatch)
@@ -244,7 +244,7 @@ def test_a_read_only_directory_is_refused(tmp_path):
 
 COMMANDS = {
     "sweep": (["sweep", str(BOX), "--samples", "3", "--workers", "1"], "synth.analysis.sweep", "sweep"),
-    "compare": (["compare", str(CHAMFER), "--jobs", "1"], "synth.report.content", "run_all"),
+    "compare": (["compare", str(CHAMFER), "--jobs", "1"], "synth.report.run", "run_all"),
     "simulate": (["simulate", str(CHAMFER)], "synth.analysis.simulation", "simulate"),
     "task": (["task", str(PEG_TASK), "--method", "closed-form"], "synth.analysis.task", "run_task"),
 }

@@ -26,7 +26,7 @@ from synth import closed_form_command, load_problem, synthesize
 from synth.analysis.simulation import simulate
 from synth.certify.margins import margins_from_state
 from synth.geometry.state import contact_state
-from synth.report.content import build_report
+from synth.report.run import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 TIPPING = ROOT / "problems" / "box-tipping-over-table-edge.toml"
@@ -315,7 +315,7 @@ def test_progress_lines_and_exit_code_of_the_cli(tmp_path):
 
 def test_relative_difference_is_nan_safe():
     """Formatting helpers: nan is '-', -0 is '0', percentages."""
-    from synth.report.content import num, pct
+    from synth.report.format import num, pct
 
     assert num(math.nan) == "-" and num(-0.0) == "0" and num(math.inf) == "inf"
     assert pct(0.25) == "25\u00a0%" and pct(math.nan) == "-"

@@ -11,7 +11,7 @@ import html
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from synth.report.content import Block, Cell, Table
+    from synth.report.document import Block, Cell, Table
 
 CSS = """
 :root { --ok: #1a7f37; --bad: #b35900; --err: #c62828; --muted: #555; --line: #d0d7de; --head: #f3f5f7; }
@@ -98,7 +98,7 @@ def _table(t: Table) -> str:
 
 
 def _block(b: Block) -> str:
-    from synth.report.content import Bullets, Figures, Heading, Para, Pre, Side, Table
+    from synth.report.document import Bullets, Figures, Heading, Para, Pre, Side, Table
 
     if isinstance(b, Heading):
         return f'<h{b.level} id="{_e(b.anchor)}">{_e(b.text)}</h{b.level}>'
@@ -123,7 +123,7 @@ def _block(b: Block) -> str:
 
 def render_html(blocks: list[Block], *, title: str) -> str:
     """The whole page."""
-    from synth.report.content import Heading
+    from synth.report.document import Heading
 
     toc = [b for b in blocks if isinstance(b, Heading) and b.level == 2 and b.anchor != "summary"]
     body: list[str] = [f"<h1>{_e(title)}</h1>"]

@@ -1,0 +1,222 @@
+"""Running the report over many problems: a process pool that survives Ctrl-C (the finished problems are written,
+marked partial), progress lines, and the files (``index.html``, ``report.md``, ``report.json``, ``img/``) written
+atomically with a manifest."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from synth.io.outputs import OutputDir
+
+from synth.report.analyze import analyze_problem
+from synth.report.content import document
+from synth.report.document import TITLE, Para
+from synth.report.markdown import render_markdown
+from synth.report.results import LABELS, SIM_METHODS, ProblemReport, image_file, slugify
+
+
+@dataclass
+class Report:
+    """A comparison over problem files: the per-problem results and the run's wall time [s].
+
+    ``total`` is the number of problem files asked for (None: as many as ``problems``); an
+    interrupted run has fewer problems (``partial``).
+    """
+
+    problems: list[ProblemReport]
+    seconds: float
+    jobs: int
+    files: dict[str, Path] = field(default_factory=dict)
+    total: int | None = None
+
+    @property
+    def partial(self) -> bool:
+        """Whether fewer problems were analysed than asked for (an interrupted run)."""
+        return self.total is not None and len(self.problems) < self.total
+
+    def partial_note(self) -> str:
+        """``"partial: k of N problems"`` for a partial report, ``""`` otherwise."""
+        return f"partial: {len(self.problems)} of {self.total} problems" if self.partial else ""
+
+    @property
+    def n_failed(self) -> int:
+        """Problems whose file did not load or whose analysis failed unexpectedly."""
+        return sum(p.failed for p in self.problems)
+
+
+def _progress_line(rep: ProblemReport, done: int, total: int) -> str:
+    if rep.load_error is not None:
+        what = f"error: {rep.load_error.short()}"
+    elif rep.internal_error is not None:
+        what = "INTERNAL ERROR (traceback in the report)"
+    else:
+        parts = []
+        for m in SIM_METHODS:
+            s = rep.sims.get(m)
+            parts.append(f"{m} " + ("error" if s is None or s.error else ("goal" if s.reached_goal else s.reason)))
+        errs = [LABELS[c.method] for c in (rep.closed_form, rep.qp, rep.literal) if c.error is not None]
+        if errs:
+            parts.append("command errors: " + ", ".join(errs))
+        what = "; ".join(parts)
+    return f"[{done}/{total}] {rep.name}: {what} ({rep.seconds:.1f} s)"
+
+
+def _default_jobs() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None = None, images: bool = True,
+            progress: bool = True) -> tuple[list[ProblemReport], int]:
+    """Analyse every problem (in ``jobs`` worker processes) in input order; one stderr line each.
+
+    A Ctrl-C stops the workers at once and raises :class:`synth.analysis.pool.Interrupted` whose
+    ``result`` is ``(finished problems in input order, jobs)``.
+    """
+    from synth.analysis.pool import Interrupted, deferred_sigint, process_pool
+
+    paths = [str(p) for p in paths]
+    n = len(paths)
+    jobs = min(_default_jobs() if jobs is None else max(1, jobs), max(1, n))
+    out: list[ProblemReport | None] = [None] * n
+
+    def report(rep: ProblemReport, done: int) -> None:
+        if progress:
+            print(_progress_line(rep, done, n), file=sys.stderr, flush=True)
+
+    try:
+        if jobs <= 1:
+            for i, p in enumerate(paths):
+                rep = analyze_problem(p, i, solver=solver, images=images)
+                with deferred_sigint():     # kept and reported, or neither
+                    out[i] = rep
+                    report(rep, i + 1)
+        else:
+            import multiprocessing as mp
+
+            # fork: no re-import in the workers, and `python -m synth` has no __main__ guard for spawn.
+            method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+            with process_pool(jobs, mp.get_context(method)) as pool:
+                call = functools.partial(_analyze_indexed, solver=solver, images=images)
+                for done, ((i, p), fut) in enumerate(pool.imap_unordered(call, enumerate(paths)), 1):
+                    try:
+                        rep = fut.result()
+                    except Exception:  # noqa: BLE001 - a crashed worker: report it for that problem
+                        stem = Path(p).stem
+                        rep = ProblemReport(i, p, f"{i + 1:02d}-{slugify(stem)}", stem,
+                                            internal_error=traceback.format_exc())
+                    with deferred_sigint():
+                        out[i] = rep
+                        report(rep, done)
+    except KeyboardInterrupt:
+        kept = [r for r in out if r is not None]
+        raise Interrupted((kept, jobs), len(kept), n, "problems") from None
+    return [r for r in out if r is not None], jobs
+
+
+def _analyze_indexed(item: tuple[int, str], *, solver: str | None, images: bool) -> ProblemReport:
+    """:func:`analyze_problem` of ``(index, path)`` (for the pool)."""
+    i, p = item
+    return analyze_problem(p, i, solver=solver, images=images)
+
+
+def build_report(paths: Sequence[str], out_dir: str | Path | OutputDir, *, jobs: int | None = None,
+                 solver: str | None = None, progress: bool = True) -> Report:
+    """Analyse ``paths`` and write ``index.html``, ``report.md``, ``report.json`` and ``img/*.png``
+    into ``out_dir`` (see :func:`write_report`).
+
+    Returns the :class:`Report` (``files`` names what was written). On Ctrl-C the problems that
+    finished are written as a report marked partial, then :class:`synth.analysis.pool.Interrupted` is
+    raised with that :class:`Report` as its ``result``.
+    """
+    from synth.analysis.pool import Interrupted
+    from synth.io.outputs import OutputDir
+
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
+    t0 = time.perf_counter()
+    stopped: Interrupted | None = None
+    try:
+        reps, used = run_all(paths, jobs=jobs, solver=solver, progress=progress)
+    except Interrupted as exc:
+        stopped = exc
+        reps, used = exc.result
+    report = Report(reps, 0.0, used, total=len(paths))
+    report.seconds = time.perf_counter() - t0
+    write_report(report, out)
+    if stopped is not None:
+        raise Interrupted(report, len(reps), len(paths), "problems")
+    return report
+
+
+def write_report(report: Report, out_dir: str | Path | OutputDir) -> dict[str, Path]:
+    """Write the HTML page, the Markdown twin with its pictures, and the JSON numbers, each file
+    atomically; a partial report says so in its title, first paragraph and JSON (``partial``).
+
+    ``out_dir`` is a path (the previous report's files there are removed first) or an
+    :class:`synth.io.outputs.OutputDir`.
+    """
+    from synth.io.outputs import OutputDir
+    from synth.report.html import render_html
+
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, "compare")
+    for p in report.problems:
+        for name, png in p.images.items():
+            out.write_bytes(f"img/{image_file(p, name)}", png)
+    doc = document(report)
+    title = TITLE
+    if report.partial:
+        note = report.partial_note()
+        title = f"{TITLE} ({note})"
+        doc.insert(0, Para(f"{note}: the run was interrupted; the problems not analysed are missing.", "error"))
+    js = {"partial": report.partial, "problems_total": len(report.problems) if report.total is None else report.total,
+          **report_json(report)}
+    files = {"html": out.write_text("index.html", render_html(doc, title=title)),
+             "markdown": out.write_text("report.md", render_markdown(doc, title=title)),
+             "json": out.write_text("report.json", json.dumps(js, indent=1, allow_nan=False) + "\n")}
+    report.files = files
+    return files
+
+
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, float):
+        if math.isnan(x):
+            return None
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return x
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+def report_json(report: Report) -> dict[str, Any]:
+    """The report's numbers (``nan`` -> ``null``, infinities as strings); pictures by file name."""
+    probs = []
+    for p in report.problems:
+        d = asdict(p)
+        d["images"] = {k: f"img/{image_file(p, k)}" for k in p.images}
+        dq, rq = p.qp_difference()
+        dl, rl = p.literal_difference()
+        ld, lr = p.literal_deviation()
+        d["comparison"] = {"qp_vs_closed_form": {"abs": dq, "rel": rq},
+                           "literal_vs_closed_form": {"abs": dl, "rel": rl},
+                           "literal_motion_vs_v_t": {"abs": ld, "rel": lr}}
+        probs.append(d)
+    return _jsonable({"seconds": report.seconds, "jobs": report.jobs, "problems": probs})
