@@ -107,7 +107,8 @@ def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
 
 def test_every_report_file_is_renamed_into_place(tmp_path, monkeypatch):
     """index.html, report.md, report.json and every picture of `compare` are written through a temporary file."""
-    from synth.report.run import Report, run_all, write_report
+    from synth.report.results import Report
+    from synth.report.run import run_all, write_report
 
     reps, jobs = run_all([str(CHAMFER)], jobs=1, progress=False)
     calls = _record_replaces(monkeypatch)

@@ -10,7 +10,7 @@
 """
 
 from synth.report.analyze import analyze_problem
-from synth.report.results import ProblemReport
-from synth.report.run import Report, build_report, run_all, write_report
+from synth.report.results import ProblemReport, Report
+from synth.report.run import build_report, run_all, write_report
 
 __all__ = ["ProblemReport", "Report", "analyze_problem", "build_report", "run_all", "write_report"]

@@ -25,18 +25,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 from synth.report.document import Block, Bullets, Cell, Figure, Figures, Heading, Para, Pre, Side, Table
 from synth.report.format import _angle, _mark, _modes, _norm, _sub, num, pct, vec
-from synth.report.results import LABELS, SIM_METHODS, CommandInfo, ProblemReport, SimInfo, image_file
-
-if TYPE_CHECKING:
-    from synth.report.run import Report
-    pass
-
-
-
+from synth.report.results import LABELS, SIM_METHODS, CommandInfo, ProblemReport, Report, SimInfo, image_file
 
 # --------------------------------------------------------------------------------------------
 # Plain-data results (picklable, JSON-ready apart from the pictures)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from synth.report.format import _norm, _sub, num
@@ -230,3 +231,32 @@ SIM_METHODS: tuple[str, ...] = ("closed-form", "qp")
 def image_file(p: ProblemReport, name: str) -> str:
     """File name of a problem's picture in ``img/``."""
     return f"{p.slug}-{name}.png"
+
+
+@dataclass
+class Report:
+    """A comparison over problem files: the per-problem results and the run's wall time [s].
+
+    ``total`` is the number of problem files asked for (None: as many as ``problems``); an
+    interrupted run has fewer problems (``partial``).
+    """
+
+    problems: list[ProblemReport]
+    seconds: float
+    jobs: int
+    files: dict[str, Path] = field(default_factory=dict)
+    total: int | None = None
+
+    @property
+    def partial(self) -> bool:
+        """Whether fewer problems were analysed than asked for (an interrupted run)."""
+        return self.total is not None and len(self.problems) < self.total
+
+    def partial_note(self) -> str:
+        """``"partial: k of N problems"`` for a partial report, ``""`` otherwise."""
+        return f"partial: {len(self.problems)} of {self.total} problems" if self.partial else ""
+
+    @property
+    def n_failed(self) -> int:
+        """Problems whose file did not load or whose analysis failed unexpectedly."""
+        return sum(p.failed for p in self.problems)

@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,36 +23,7 @@ from synth.report.analyze import analyze_problem
 from synth.report.content import document
 from synth.report.document import TITLE, Para
 from synth.report.markdown import render_markdown
-from synth.report.results import LABELS, SIM_METHODS, ProblemReport, image_file, slugify
-
-
-@dataclass
-class Report:
-    """A comparison over problem files: the per-problem results and the run's wall time [s].
-
-    ``total`` is the number of problem files asked for (None: as many as ``problems``); an
-    interrupted run has fewer problems (``partial``).
-    """
-
-    problems: list[ProblemReport]
-    seconds: float
-    jobs: int
-    files: dict[str, Path] = field(default_factory=dict)
-    total: int | None = None
-
-    @property
-    def partial(self) -> bool:
-        """Whether fewer problems were analysed than asked for (an interrupted run)."""
-        return self.total is not None and len(self.problems) < self.total
-
-    def partial_note(self) -> str:
-        """``"partial: k of N problems"`` for a partial report, ``""`` otherwise."""
-        return f"partial: {len(self.problems)} of {self.total} problems" if self.partial else ""
-
-    @property
-    def n_failed(self) -> int:
-        """Problems whose file did not load or whose analysis failed unexpectedly."""
-        return sum(p.failed for p in self.problems)
+from synth.report.results import LABELS, SIM_METHODS, ProblemReport, Report, image_file, slugify
 
 
 def _progress_line(rep: ProblemReport, done: int, total: int) -> str:
