@@ -13,6 +13,8 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 
 from typing import TYPE_CHECKING, Any
 
+from synth._version import __version__
+
 if TYPE_CHECKING:
     from synth.analysis.simulation import SimulationResult, simulate
     from synth.certify.margins import Margins, margins
@@ -85,7 +87,6 @@ def __dir__() -> list[str]:
     return sorted(__all__)
 
 
-__version__ = "0.1.0"
 
 __all__ = [
     "CEdgeSection",

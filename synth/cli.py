@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from synth import __version__
+from synth._version import __version__
 
 
 def _vec(a: Any) -> list[float]:
@@ -397,8 +397,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     import time
 
     from synth.analysis.pool import Interrupted
-    from synth.analysis.sweep import RECORDS, load_source, summary_text, sweep
+    from synth.analysis.records import RECORDS
+    from synth.analysis.sweep import load_source, sweep
     from synth.errors import SynthError
+    from synth.report.sweep import summary_text, write_sweep
 
     source = load_source(args.file)
     if args.samples < 1:
@@ -423,7 +425,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"resumed: {res.resumed} of {res.samples} samples were in {records}", file=sys.stderr)
     summary = res.summary()
     if out is not None:
-        summary["files"] = res.write(out)
+        summary["files"] = write_sweep(res, out)
     if args.json:
         print(json.dumps(summary, indent=2, default=float))
     else:

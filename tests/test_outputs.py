@@ -92,10 +92,11 @@ def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
     """samples.csv, summary.json and both plots (and the manifest) each come from a temporary file in the same
     directory, renamed over the target."""
     from synth.analysis.sweep import load_source, sweep
+    from synth.report.sweep import write_sweep
 
     res = sweep(load_source(BOX), 2, workers=1, methods=("closed-form",), scales=(1.0,))
     calls = _record_replaces(monkeypatch)
-    files = res.write(tmp_path / "d")
+    files = write_sweep(res, tmp_path / "d")
     targets = {dst for _, dst in calls}
     for f in files.values():
         assert Path(f) in targets

@@ -17,22 +17,12 @@ import pytest
 from synth import contact_geometry, detect_contacts, load_problem, make_problem
 from synth.analysis.plant import Perturbation, default_start_error, draw_plant, plant_problem, start_defect
 from synth.analysis.pool import Interrupted
+from synth.analysis.records import SampleRecords, sweep_header
 from synth.analysis.simulation import penetration_depth
-from synth.analysis.sweep import (
-    SampleRecords,
-    SweepResult,
-    load_source,
-    plot_margins,
-    plot_success,
-    run_sample,
-    sample_specs,
-    summary_text,
-    sweep,
-    sweep_header,
-    wilson_interval,
-)
+from synth.analysis.sweep import SweepResult, load_source, run_sample, sample_specs, sweep, wilson_interval
 from synth.analysis.task import Task, load_task
 from synth.errors import InputError
+from synth.report.sweep import plot_margins, plot_success, summary_text, write_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
@@ -297,7 +287,7 @@ def test_a_sweep_interrupted_before_any_sample_writes_empty_partial_outputs(tmp_
         sweep(_box_file(), 3, workers=1, methods=("closed-form", "qp"))
     res = info.value.result
     assert res.rows == [] and res.samples_done == 0
-    files = res.write(tmp_path / "d")
+    files = write_sweep(res, tmp_path / "d")
     assert json.loads(Path(files["summary"]).read_text())["samples_done"] == 0
     assert Path(files["csv"]).read_text().startswith("# partial: 0 of 3 samples")
 

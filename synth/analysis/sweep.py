@@ -21,13 +21,9 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import hashlib
 import io
-import json
 import math
 import os
-import pickle
-import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -37,12 +33,13 @@ from typing import Any
 import numpy as np
 
 from synth.analysis.plant import default_start_error, draw_plant
-from synth.analysis.pool import Interrupted, deferred_sigint, process_pool
+from synth.analysis.pool import Interrupted, process_pool
+from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
 from synth.analysis.simulation import SimulationResult, _key, simulate_safely
 from synth.analysis.task import Task, TaskResult, is_task_data, make_task, run_task
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
-from synth.io.outputs import OutputDir, atomic_write
+from synth.io.outputs import atomic_write
 from synth.io.progress import Progress
 from synth.model.problem import Problem
 
@@ -59,11 +56,6 @@ GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 DASK_CONNECT_TIMEOUT = 5.0
-#: Name of the per-sample records file in a sweep's output directory.
-RECORDS = "samples.jsonl"
-#: Records are fsynced at most this often [s] (each is written to the file at once; fsync protects against an OS
-#: crash, and costs up to tens of ms on some file systems).
-FSYNC_INTERVAL = 1.0
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -91,17 +83,6 @@ def load_source(path: str | Path) -> Problem | Task:
     return make_task(data, path=p) if is_task_data(data) else make_problem(data, path=p)
 
 
-@dataclass(frozen=True)
-class SampleSpec:
-    """What one sample needs; picklable (sent to worker processes or Dask workers)."""
-
-    source: Problem | Task
-    index: int
-    seed: np.random.SeedSequence
-    scale: float
-    start_error: tuple[float, float, float]
-    methods: tuple[str, ...]
-    dt: float | None
 
 
 def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[str]]) -> float:
@@ -283,28 +264,6 @@ class SweepResult:
         written atomically; a partial sweep's file starts with a ``# partial: k of N samples`` line."""
         atomic_write(path, self.csv_text())
 
-    def write(self, out: str | Path | OutputDir) -> dict[str, str]:
-        """Write ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png`` and ``margins.png``
-        into directory ``out`` (each atomically); returns their paths.
-
-        ``out`` is a path or a :class:`synth.io.outputs.OutputDir` (a path: the previous sweep's files
-        there are removed first, apart from its records ``samples.jsonl``).
-        """
-        d = out if isinstance(out, OutputDir) else OutputDir(out, "sweep", keep=(RECORDS,))
-        names = {"csv": "samples.csv", "summary": "summary.json", "success_plot": "success_vs_uncertainty.png",
-                 "margins_plot": "margins.png"}
-        files = {k: str(d.root / v) for k, v in names.items()}
-        if RECORDS in d.files:
-            files = {"records": str(d.root / RECORDS), **files}
-        d.write_text(names["csv"], self.csv_text())
-        with d.atomic(names["success_plot"]) as tmp:
-            plot_success(self, tmp)
-        with d.atomic(names["margins_plot"]) as tmp:
-            plot_margins(self, tmp)
-        s = self.summary()
-        s["files"] = files
-        d.write_text(names["summary"], json.dumps(s, indent=2, default=float) + "\n")
-        return files
 
 
 def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
@@ -322,141 +281,14 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
             for i in range(samples)]
 
 
-def source_digest(source: Problem | Task) -> str:
-    """SHA-256 of the file ``source`` was loaded from (of its pickle when it has no file)."""
-    base = source.base if isinstance(source, Task) else source
-    f = Path(base.path)
-    try:
-        if f.is_file():
-            return hashlib.sha256(f.read_bytes()).hexdigest()
-    except OSError:
-        pass
-    return "pickle:" + hashlib.sha256(pickle.dumps(source)).hexdigest()
 
 
-def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int, samples: int,
-                 scales: Sequence[float]) -> dict[str, Any]:
-    """The header record of a sweep: everything its rows depend on."""
-    from synth import __version__
-
-    base = source.base if isinstance(source, Task) else source
-    s0 = specs[0]
-    return {"record": "header", "format": 1, "synth": __version__, "source": base.path,
-            "source_sha256": source_digest(source), "kind": "task" if isinstance(source, Task) else "problem",
-            "seed": int(seed), "samples": int(samples), "scales": [float(x) for x in scales],
-            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt}
 
 
-#: Header fields that must agree for a sweep to be resumed, and how to name them in a message.
-RESUME_FIELDS = {"source_sha256": "file content (SHA-256)", "kind": "kind", "seed": "seed", "samples": "samples",
-                 "scales": "scales", "start_error": "start error", "methods": "methods", "dt": "dt",
-                 "synth": "synth version"}
 
 
-def _plain(x: Any) -> Any:
-    """Python numbers for numpy scalars (for JSON)."""
-    if isinstance(x, (np.bool_, bool)):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    raise TypeError(f"not JSON serializable: {type(x).__name__}")
 
 
-class SampleRecords:
-    """The append-only records of a sweep: a JSON-lines file, one header line (:func:`sweep_header`)
-    then one line ``{"record": "sample", "sample": i, "rows": [...]}`` per finished sample, in the
-    order they finished; each line is written with one ``write`` call as its sample finishes (a
-    kill or crash of the process loses nothing) and fsynced within :data:`FSYNC_INTERVAL` s (an OS
-    crash or power loss can lose that last second).
-
-    Open with :meth:`create` (a new file, written atomically with its header) or :meth:`resume`
-    (an existing file whose header must match; a torn last line, left by a crash while writing,
-    is cut off). ``done`` maps a sample's index to its rows.
-    """
-
-    def __init__(self, path: Path, fd: int, done: dict[int, list[dict[str, Any]]]) -> None:
-        self.path = path
-        self._fd = fd
-        self.done = done
-        self._synced = time.monotonic()
-
-    @classmethod
-    def create(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
-        """Start a new records file with ``header`` (replacing any file there)."""
-        p = Path(path)
-        atomic_write(p, json.dumps(header, allow_nan=True) + "\n")
-        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), {})
-
-    @classmethod
-    def resume(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
-        """Open existing records to continue them; :class:`synth.errors.InputError` when there are none,
-        they are not a sweep's records, or their header differs from ``header``."""
-        p = Path(path)
-        try:
-            raw = p.read_bytes()
-        except FileNotFoundError:
-            raise InputError(f"--resume: no records {p} to resume from (they are written by a sweep with "
-                             f"--out {p.parent}); run without --resume to start") from None
-        except OSError as exc:
-            raise InputError(f"--resume: cannot read {p} ({exc.strerror or exc})") from None
-        good = raw.rfind(b"\n") + 1           # a last line without its newline was cut by a crash
-        lines = raw[:good].split(b"\n")[:-1]
-        if not lines:
-            raise InputError(f"--resume: {p} is empty; run without --resume to start")
-        try:
-            head = json.loads(lines[0])
-        except ValueError:
-            head = None
-        if not isinstance(head, dict) or head.get("record") != "header":
-            raise InputError(f"--resume: {p} does not start with a sweep's header record")
-        diff = [f"{label} {head.get(k)!r} there, {header[k]!r} here" for k, label in RESUME_FIELDS.items()
-                if head.get(k) != header[k]]
-        if diff:
-            raise InputError(f"--resume: {p} holds another sweep: " + "; ".join(diff) + ". Resume with the same "
-                             "FILE and options, or run without --resume to start over")
-        done: dict[int, list[dict[str, Any]]] = {}
-        n = int(header["samples"])
-        for k, line in enumerate(lines[1:], 2):
-            try:
-                rec = json.loads(line)
-                i, rows = rec["sample"], rec["rows"]
-                ok = rec.get("record") == "sample" and isinstance(i, int) and 0 <= i < n and isinstance(rows, list)
-            except (ValueError, KeyError, TypeError):
-                ok = False
-            if not ok:
-                raise InputError(f"--resume: {p} line {k} is not a sample record; the file is damaged")
-            done.setdefault(i, rows)
-        if good < len(raw):
-            with open(p, "rb+") as fh:
-                fh.truncate(good)
-        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), done)
-
-    def append(self, index: int, rows: list[dict[str, Any]]) -> None:
-        """Record sample ``index`` (once; a repeat is ignored): one line, written at once, fsynced within
-        :data:`FSYNC_INTERVAL` s (and at :meth:`close`)."""
-        if index in self.done:
-            return
-        line = json.dumps({"record": "sample", "sample": index, "rows": rows}, default=_plain, allow_nan=True)
-        data = (line + "\n").encode("utf-8")
-        with deferred_sigint():
-            n = os.write(self._fd, data)
-            while n < len(data):                 # regular files take it all at once; be safe anyway
-                n += os.write(self._fd, data[n:])
-            self.done[index] = rows
-        if time.monotonic() - self._synced >= FSYNC_INTERVAL:
-            os.fsync(self._fd)
-            self._synced = time.monotonic()
-
-    def close(self) -> None:
-        """Flush to disk and close."""
-        if self._fd >= 0:
-            try:
-                os.fsync(self._fd)
-            finally:
-                os.close(self._fd)
-                self._fd = -1
 
 
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
@@ -604,79 +436,7 @@ def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list
             raise
 
 
-def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
-    """Success rate against the uncertainty scale per method, with Wilson 95% error bars."""
-    from synth.report.plot import subplots
-
-    fig, ax = subplots(figsize=(5.5, 3.8))
-    for j, m in enumerate(res.methods):
-        xs, ys, lo, hi = [], [], [], []
-        for s in res.scales:
-            rows = res.by_method(m, s)
-            if not rows:
-                continue
-            k = sum(int(r["success"]) for r in rows)
-            a, b = wilson_interval(k, len(rows))
-            xs.append(s + (j - 0.5) * 0.02 * max(res.scales))
-            ys.append(k / len(rows))
-            lo.append(max(0.0, k / len(rows) - a))
-            hi.append(max(0.0, b - k / len(rows)))
-        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=m)
-    ax.set_xlabel("uncertainty scale (1 = the file's [uncertainty] and start error)")
-    ax.set_ylabel("success rate (Wilson 95%)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(f"{res.source.name}: {res.partial_note() or f'{res.samples} samples'}", fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path)
-    return fig
 
 
-def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
-    """Histograms of the smallest normal force over the run, the final error and the control steps."""
-    from synth.report.plot import subplots
-
-    fig, axes = subplots(3, figsize=(11, 3.4))
-    keys = [("min_normal_force", "smallest normal force of a desired contact"),
-            ("final_error", "final distance to the (last step's) goal"), ("control_steps", "control steps")]
-    for m in res.methods:
-        rows = res.by_method(m)
-        for ax, (key, _) in zip(axes, keys, strict=True):
-            v = [float(r[key]) for r in rows if key in r and not math.isnan(float(r[key]))]
-            if v:
-                ax.hist(v, bins=30, alpha=0.55, label=m)
-    for ax, (_, label) in zip(axes, keys, strict=True):
-        ax.set_xlabel(label, fontsize=8)
-        ax.set_ylabel("samples")
-        if ax.get_legend_handles_labels()[0]:       # nothing to label when no sample finished
-            ax.legend(fontsize=8)
-    if res.partial:
-        fig.suptitle(f"{res.source.name}: {res.partial_note()}", fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path)
-    return fig
 
 
-def summary_text(summary: dict[str, Any]) -> str:
-    """A short table of the success rates."""
-    lines = [f"{summary['source']}: {summary['samples']} samples, seed {summary['seed']}, "
-             f"start error {summary['start_error']} ({summary.get('executor', '')})"]
-    if summary.get("partial"):
-        lines.append(f"  partial: {summary['samples_done']} of {summary['samples']} samples (interrupted)")
-    head = f"  {'method':<12} {'scale':>6} {'n':>5} {'success':>8} {'rate':>7}  {'Wilson 95%':<16} reasons"
-    lines.append(head)
-    for m, d in summary["methods"].items():
-        for name, st in [*d["by_scale"].items(), ("all", d["overall"])]:
-            if not st["n"]:
-                continue
-            lo, hi = st["wilson95"]
-            reasons = ", ".join(f"{k} {v}" for k, v in st["reasons"].items())
-            lines.append(f"  {m:<12} {name:>6} {st['n']:>5} {st['successes']:>8} {st['rate']:>7.3f}  "
-                         f"[{lo:.3f}, {hi:.3f}]   {reasons}")
-    if "paired" in summary:
-        p = summary["paired"]
-        lines.append("  paired: " + ", ".join(f"{k} {v}" for k, v in p.items() if k != "methods"))
-    return "\n".join(lines)

@@ -175,7 +175,7 @@ class OutputDir:
         return {str(g): [str(x) for x in v] for g, v in groups.items() if isinstance(v, list)}
 
     def _save(self) -> None:
-        from synth import __version__
+        from synth._version import __version__
 
         self._groups[self.group] = list(self._files)
         doc = {"synth": __version__, "note": "files written by synth, per run; a new run of a group removes the "
