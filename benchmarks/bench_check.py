@@ -27,7 +27,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from synth.model.polygon import polygon_defects
+from synth.model.simple import polygon_defects
 
 
 def star(n: int, seed: int = 0) -> np.ndarray:

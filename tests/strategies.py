@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from synth import ContactSpec, Problem, make_problem
-from synth.model.polygon import penetration
+from synth.model.overlap import penetration
 
 Array = NDArray[np.float64]
 

@@ -79,7 +79,8 @@ def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):
     each polygon in the other, placed in {W} by the tests' own rigid motion, at the start and at a nearby,
     possibly overlapping, pose."""
     from synth.analysis.simulation import penetration_depth
-    from synth.model.polygon import place, point_depth
+    from synth.model.overlap import point_depth
+    from synth.model.polygon import place
 
     from .strategies import move
 

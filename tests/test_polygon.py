@@ -10,7 +10,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from synth import Polygon, contact_geometry
-from synth.model.polygon import penetration, polygon_defects
+from synth.model.overlap import penetration
+from synth.model.simple import polygon_defects
 
 from .strategies import SETTINGS, Scenario, convex_vertices, move, rot, scenarios
 
@@ -284,7 +285,8 @@ def test_vectorized_depths_equal_the_scalar_point_depth(seed, u_shape):
     """points_depth and deepest_inside agree with the loop implementation point_depth on random convex
     polygons and on a U-shaped hole (horizontal edges; points on vertex heights and on the boundary), and
     to_frame inverts the rigid placement used by Polygon.transformed."""
-    from synth.model.polygon import deepest_inside, point_depth, points_depth, to_frame
+    from synth.model.overlap import deepest_inside, point_depth, points_depth
+    from synth.model.polygon import to_frame
 
     rng = np.random.default_rng(seed)
     if u_shape:
@@ -308,7 +310,7 @@ def test_vectorized_depths_equal_the_scalar_point_depth(seed, u_shape):
 
 def reference_defects(vertices: np.ndarray, tol: float) -> list[str]:
     """The former O(n^2) polygon_defects: every vertex pair, every pair of non-adjacent edges."""
-    from synth.model.polygon import segments_intersect
+    from synth.model.simple import segments_intersect
 
     v = np.asarray(vertices, dtype=float)
     n = v.shape[0]
@@ -348,7 +350,7 @@ def _random_vertex_list(rng: np.random.Generator, mode: int) -> np.ndarray:
 def test_defects_agree_with_the_quadratic_reference_on_random_vertex_lists(mode: int) -> None:
     """On 1500 random vertex lists per kind, the sweep finds the same first defect as the O(n^2) reference; a
     reported pair of edges really intersects."""
-    from synth.model.polygon import segments_intersect
+    from synth.model.simple import segments_intersect
 
     rng = np.random.default_rng(100 + mode)
     kinds: set[str] = set()
@@ -428,7 +430,7 @@ def test_crafted_self_intersections_are_found(name: str, vertices: np.ndarray, w
 def test_one_spike_in_a_large_polygon_is_found(k: int) -> None:
     """A 10,000-vertex star with one vertex moved across (its edges cross the far boundary, everything else simple)
     is reported self-intersecting, naming one of the spike's edges and an edge it crosses."""
-    from synth.model.polygon import segments_intersect
+    from synth.model.simple import segments_intersect
 
     v = _with_spike(_star(10_000, seed=3), k)
     got = polygon_defects(v, 1e-9)
@@ -454,7 +456,8 @@ def test_diameter_is_the_largest_vertex_distance() -> None:
 
 def reference_penetration(p: np.ndarray, q: np.ndarray, tol: float) -> str | None:
     """The former all-pairs penetration test (same order of checks, scalar loops)."""
-    from synth.model.polygon import _collinear_overlap, _on_segment, _orient, point_depth, segments_cross
+    from synth.model.overlap import _collinear_overlap, point_depth
+    from synth.model.simple import _on_segment, _orient, segments_cross
 
     n, m = len(p), len(q)
     for i in range(n):

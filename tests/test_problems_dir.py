@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from synth import Pose, Problem, contact_geometries, detect_contacts, load_problem
-from synth.model.polygon import penetration
+from synth.model.overlap import penetration
 
 ROOT = Path(__file__).resolve().parent.parent
 FILES = sorted((ROOT / "problems").glob("*.toml"))

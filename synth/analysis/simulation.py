@@ -32,7 +32,8 @@ from synth.geometry.contact import contact_geometry, gap_and_normal
 from synth.geometry.detect import detect_contacts
 from synth.geometry.state import ContactState
 from synth.io.progress import Progress
-from synth.model.polygon import Placement, deepest_inside, place
+from synth.model.overlap import deepest_inside
+from synth.model.polygon import Placement, place
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
 
 #: Most control steps of one simulation (``max_steps``).

@@ -18,7 +18,8 @@ from synth.checks import is_number, show
 from synth.errors import ProblemFileError
 from synth.geometry.contact import contact_geometry
 from synth.geometry.detect import detect_contacts
-from synth.model.polygon import Polygon, penetration, polygon_defects
+from synth.model.overlap import penetration
+from synth.model.polygon import Polygon
 from synth.model.problem import (
     BODY_REACH,
     MAGNITUDE_RANGE,
@@ -37,6 +38,7 @@ from synth.model.problem import (
     damping_condition,
     is_spd,
 )
+from synth.model.simple import polygon_defects
 
 #: Largest problem or task file read [bytes]; a polygon of MAX_VERTICES vertices takes about 0.5 MB.
 MAX_FILE_BYTES = 16 * 1024 * 1024
