@@ -161,7 +161,7 @@ BAD_CALLS: list[tuple[str, Callable[[], Any], str]] = [
     ("basic_contact-rho-0", lambda: basic_contact(box().mobile, box().fixed[0], "B", 0, 2, ORIGIN, 0.0, 0.3),
      r"rho = 0\.0 is out of range"),
     ("basic_contact-kind-C", lambda: basic_contact(box().mobile, box().fixed[0], "C", 0, 2, ORIGIN, 0.5, 0.3),
-     r"kind = 'C'; valid: 'A', 'B'"),
+     r"kind = 'C'; valid: 'A' \(mobile edge against fixed vertex\), 'B'"),
     ("basic_contact-mobile-index", lambda: basic_contact(box().mobile, box().fixed[0], "B", 4, 2, ORIGIN, 0.5, 0.3),
      r"mobile_index = 4 is out of range: valid 0\.\.3"),
     ("basic_contact-fixed-index", lambda: basic_contact(box().mobile, box().fixed[0], "A", 0, -1, ORIGIN, 0.5, 0.3),

@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 
 from synth import ContactSpec, ProblemFileError
-from synth.analysis.simulation import _key
 from synth.analysis.task import load_task, make_task, run_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,14 +47,14 @@ def test_peg_task_runs_end_to_end(peg, peg_run):
     assert peg_run.steps[0].start == peg.start
     # the run ends on the bottom: the lower-right corner (mobile vertex 1) on fixed edge 5
     last = peg_run.steps[-1].simulation
-    assert "B1/0.5" in last.message
+    assert "B v1|f0.e5" in last.message
 
 
 def test_each_step_has_its_declared_contacts(peg, peg_run):
     """At each step's start the detected contacts are exactly the declared ones, and a contact
     step keeps its contacts at every control step."""
     for st, spec in zip(peg_run.steps, peg.steps, strict=True):
-        declared = tuple(_key(c) for c in spec.contacts)
+        declared = tuple(c.label() for c in spec.contacts)
         assert set(st.detected) == set(declared), st.name
         for s in st.simulation.steps:
             assert set(declared) <= set(s.contacts), (st.name, s.contacts)
@@ -78,7 +77,7 @@ def test_wrong_contacts_at_a_step_start_fail_that_step(peg):
     res = run_task(replace(peg, steps=tuple(steps)), "closed-form")
     assert not res.success and res.failed_step.index == 1
     assert res.failed_step.reason == "wrong-contacts"
-    assert "detected [B0/0.7], declared [B0/0.6]" in res.failed_step.message
+    assert "detected [B v0|f0.e7], declared [B v0|f0.e6]" in res.failed_step.message
     assert res.reason == "chamfer: wrong-contacts"
 
 

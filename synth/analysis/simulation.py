@@ -134,10 +134,6 @@ class SimulationResult:
                                      "ambiguous": s.ambiguous}) + "\n")
 
 
-def _key(c: ContactSpec) -> str:
-    return f"{c.type}{c.mobile_index}/{c.fixed}.{c.fixed_index}"
-
-
 def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None = None) -> float:
     """Deepest vertex of either object inside the other at ``pose`` (0 when only touching) [length].
 
@@ -278,12 +274,12 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             found = [c if mu_of.get(k, c.mu) == c.mu else replace(c, mu=mu_of[k]) for k, c in keyed]
             keys = {k for k, _ in keyed}
             if stop_on_contact and keys - desired_keys:
-                names = ", ".join(sorted(_key(c) for c in found if c.key() not in desired_keys))
+                names = ", ".join(sorted(c.label() for c in found if c.key() not in desired_keys))
                 reason, message = "contact", f"new contact(s) {names} at step {i}"
                 break
             lost = desired_keys - keys
             if lost:
-                names = ", ".join(sorted(_key(c) for c in desired if c.key() in lost))
+                names = ", ".join(sorted(c.label() for c in desired if c.key() in lost))
                 reason, message = "lost-contact", f"desired contact(s) {names} lost at step {i}"
                 break
             active = tuple(found)
@@ -332,7 +328,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             v_o = np.asarray(sol.v_o, dtype=float)
             speed_o = math.hypot(*v_o.tolist())
             h = min(dt, err / max(speed_o, 1e-300))
-            labels = tuple(names_of.get(k) or names_of.setdefault(k, _key(c)) for k, c in keyed)
+            labels = tuple(names_of.get(k) or names_of.setdefault(k, c.label()) for k, c in keyed)
             steps.append(Step(t, pose, u, v_o, labels, tuple(sol.modes), tuple(np.asarray(sol.lam_n).tolist()),
                               tuple(np.asarray(sol.lam_t).tolist()), amb, pen_here))
             if speed_o <= 1e-9 * cmd.speed:

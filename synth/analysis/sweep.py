@@ -35,7 +35,7 @@ import numpy as np
 from synth.analysis.plant import default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
 from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
-from synth.analysis.simulation import SimulationResult, _key, simulate_safely
+from synth.analysis.simulation import SimulationResult, simulate_safely
 from synth.analysis.task import Task, TaskResult, is_task_data, make_task, run_task
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
@@ -134,7 +134,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
             tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
                                       goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
             sims = [s.simulation for s in tr.steps if s.simulation is not None]
-            desired = [{_key(c) for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
+            desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
             last = sims[-1] if sims else None
             failed = tr.failed_step
             row.update({"success": int(tr.success), "reason": tr.reason,
@@ -151,7 +151,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
             row.update({"success": int(sim.reached_goal), "reason": sim.reason,
                         "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
                         "control_steps": len(sim.steps), "final_error": sim.final_error,
-                        "min_normal_force": _min_normal_force([sim], [{_key(c) for c in src.contacts}]),
+                        "min_normal_force": _min_normal_force([sim], [{c.label() for c in src.contacts}]),
                         "max_penetration": sim.max_penetration})
         rows.append(row)
     return rows

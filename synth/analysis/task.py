@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from synth.analysis.simulation import SimulationResult, _key, simulate
+from synth.analysis.simulation import SimulationResult, simulate
 from synth.checks import check_choice
 from synth.errors import ProblemFileError, SynthError
 from synth.geometry.contact import contact_geometry
@@ -396,10 +396,10 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
         found = detected_at(world, pose)
         got = {c.key() for c in found}
         want = {c.key() for c in step.contacts}
-        names = tuple(_key(c) for c in found)
+        names = tuple(c.label() for c in found)
         if got != want:
             msg = (f"contacts at the start of step {step.name!r}: detected [{', '.join(names) or 'none'}], declared "
-                   f"[{', '.join(_key(c) for c in step.contacts) or 'none'}]")
+                   f"[{', '.join(c.label() for c in step.contacts) or 'none'}]")
             result.steps.append(StepResult(k, step.name, False, "wrong-contacts", msg, pose, pose, None, names))
             break
         tol_k = base_tol + (goal_slack[k] if goal_slack is not None else 0.0)

@@ -14,13 +14,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from synth._types import Array, Vec3
-from synth.checks import check_choice, check_index, check_instance, check_number, show
+from synth.checks import check_index, check_instance, check_number, show
 from synth.errors import InputError
+from synth.model.kinds import KINDS
+from synth.model.kinds import kind as kind_of
 from synth.model.polygon import Polygon
 from synth.model.problem import MU_MAX, ContactSpec, Pose, Problem, check_pose, check_problem, check_rho, check_spec
 
@@ -66,7 +68,8 @@ class ContactGeometry:
 
     Attributes
     ----------
-    type : "A" or "B"
+    type : str
+        The kind's name (:data:`synth.model.kinds.KINDS`).
     n : array (2,)
         Unit contact normal in {W}, from the fixed object into the mobile one.
     psi : float
@@ -87,7 +90,7 @@ class ContactGeometry:
     rho, mu : float
     """
 
-    type: Literal["A", "B"]
+    type: str
     n: Array
     psi: float
     D: float
@@ -201,72 +204,29 @@ class ContactGeometry:
         return -slack <= self.edge_param <= 1.0 + slack
 
 
-def _rot(phi: float) -> Array:
-    c, s = math.cos(phi), math.sin(phi)
-    return np.array([[c, -s], [s, c]])
-
-
 def face_line(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int, fixed_index: int,
               phi: float) -> tuple[Array, float]:
-    """Ruling line of the C-face at orientation ``phi``: ``n(phi) . (x, y) = D(phi)`` (eq. 3).
-
-    Type B (eq. 2): ``n`` is the fixed edge's outward normal and ``D = n . a - n . R(phi) v``
-    for the fixed edge's first vertex ``a`` and the mobile vertex ``v`` in {T}.
-    Type A (eq. 1): ``n = -R(phi) n_T`` for the mobile edge's outward normal ``n_T`` in {T},
-    ``D = n . m + d_T`` with the fixed vertex ``m`` and ``d_T = n_T . u0`` (``u0`` the edge's first
-    vertex in {T}).
+    """Ruling line of the C-face at orientation ``phi``: ``n(phi) . (x, y) = D(phi)`` (eq. 3), from the contact's
+    kind (:meth:`synth.model.kinds.ContactKind.line`; type B eq. 2, type A eq. 1).
 
     Returns
     -------
     n : array (2,)
     D : float
     """
-    R = _rot(phi)
-    if kind == "B":
-        a, _ = fixed.edge(fixed_index)
-        n = fixed.edge_normal(fixed_index)
-        v = mobile.vertices[mobile_index]
-        return n, float(n @ a - n @ (R @ v))
-    u0, _ = mobile.edge(mobile_index)
-    n = -(R @ mobile.edge_normal(mobile_index))
-    m = fixed.vertices[fixed_index]
-    return n, float(n @ m + mobile.edge_normal(mobile_index) @ u0)
-
-
-def _contact_floats(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int, fixed_index: int, x: float,
-                    y: float, phi: float) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """Normal ``(n_x, n_y)``, ``D`` (the C-face is ``n . (x, y) = D``), contact point ``c`` and the end points
-    ``a, b`` of the edge in contact, all in {W}, at pose ``(x, y, phi)``."""
-    co, si = math.cos(phi), math.sin(phi)
-    if kind == "B":
-        vx, vy = mobile.points[mobile_index]
-        cx, cy = x + co * vx - si * vy, y + si * vx + co * vy
-        ax, ay = fixed.points[fixed_index]
-        bx, by = fixed.points[(fixed_index + 1) % fixed.n]
-        nx, ny = fixed.normals[fixed_index]
-        D = nx * ax + ny * ay - (nx * (cx - x) + ny * (cy - y))
-    else:
-        tx, ty = mobile.normals[mobile_index]
-        nx, ny = -(co * tx - si * ty), -(si * tx + co * ty)
-        cx, cy = fixed.points[fixed_index]
-        u0x, u0y = mobile.points[mobile_index]
-        u1x, u1y = mobile.points[(mobile_index + 1) % mobile.n]
-        ax, ay = x + co * u0x - si * u0y, y + si * u0x + co * u0y
-        bx, by = x + co * u1x - si * u1y, y + si * u1x + co * u1y
-        D = nx * cx + ny * cy + tx * u0x + ty * u0y
-    return nx, ny, D, cx, cy, ax, ay, bx, by
+    return KINDS[kind].line(mobile, fixed, mobile_index, fixed_index, phi)
 
 
 def gap_and_normal(problem: Problem, spec: ContactSpec, x: float, y: float, phi: float) -> tuple[float, Vec3]:
     """The gap ``n . (x, y) - D`` [length] and the generalized normal ``n'`` of contact ``spec`` at pose
     ``(x, y, phi)``, as plain floats (what a Newton projection onto the C-face needs)."""
-    nx, ny, D, cx, cy, *_ = _contact_floats(problem.mobile, problem.fixed[spec.fixed], spec.type, spec.mobile_index,
-                                            spec.fixed_index, x, y, phi)
+    nx, ny, D, cx, cy, *_ = KINDS[spec.type].floats(problem.mobile, problem.fixed[spec.fixed], spec.mobile_index,
+                                                    spec.fixed_index, x, y, phi)
     rx, ry = x - cx, y - cy
     return nx * x + ny * y - D, (nx, ny, (nx * ry - ny * rx) / problem.rho)
 
 
-def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobile_index: int,
+def basic_contact(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int,
                   fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
     """Geometry of one basic contact at ``pose``.
 
@@ -276,8 +236,8 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
         Mobile polygon in {T}.
     fixed : Polygon
         The fixed polygon involved, in {W}.
-    kind : "A" or "B"
-        Contact type.
+    kind : str
+        Contact type, a name of :data:`synth.model.kinds.KINDS` (``"A"`` or ``"B"``).
     mobile_index : int
         Mobile vertex (B) or mobile edge (A).
     fixed_index : int
@@ -291,7 +251,7 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
     """
     check_instance(mobile, Polygon, "mobile")
     check_instance(fixed, Polygon, "fixed")
-    check_choice(kind, ("A", "B"), "kind")
+    kind_of(kind, "kind")
     check_index(mobile_index, mobile.n, "mobile_index")
     check_index(fixed_index, fixed.n, "fixed_index")
     check_pose(pose)
@@ -300,11 +260,11 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobi
     return _basic_contact(mobile, fixed, kind, mobile_index, fixed_index, pose, rho, mu)
 
 
-def _basic_contact(mobile: Polygon, fixed: Polygon, kind: Literal["A", "B"], mobile_index: int,
+def _basic_contact(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int,
                    fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
     """:func:`basic_contact` without the argument checks."""
     x, y, phi = pose.x, pose.y, pose.phi
-    nx, ny, D, cx, cy, ax, ay, bx, by = _contact_floats(mobile, fixed, kind, mobile_index, fixed_index, x, y, phi)
+    nx, ny, D, cx, cy, ax, ay, bx, by = KINDS[kind].floats(mobile, fixed, mobile_index, fixed_index, x, y, phi)
     dx, dy = bx - ax, by - ay
     L2 = dx * dx + dy * dy
     s = ((cx - ax) * dx + (cy - ay) * dy) / L2

@@ -16,6 +16,7 @@ import numpy as np
 from synth._types import Array
 from synth.checks import check_instance, check_number, show
 from synth.errors import InputError
+from synth.model.kinds import KINDS
 from synth.model.polygon import Placement, Polygon, place
 from synth.model.problem import ContactSpec, Pose, check_pose
 
@@ -71,27 +72,21 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     if not ok:
         _check_arguments(mobile, fixed, pose, tol, mu)
     pl = place(mobile, fixed, pose.x, pose.y, pose.phi) if placement is None else placement
-    wv = pl.world
-    b_found: list[ContactSpec] = []
-    a_found: list[ContactSpec] = []
-    # type A pairs are tested in the mobile polygon's own frame (gaps and segment positions do not change
-    # under the rigid motion), where its edge frames are cached
-    wl: list[list[float]] | None = None
-    for f, poly in enumerate(fixed):
-        fv = pl.fixed[f]
-        for v, e in _candidates(wv, poly, tol):
-            wl = wv.tolist() if wl is None else wl
-            if _adjacent_ok(poly.normals[e], wl, v, tol):
-                b_found.append(ContactSpec("B", v, f, e, mu))
-        fl: list[list[float]] | None = None
-        for m, e in _candidates(fv, mobile, tol):
-            fl = fv.tolist() if fl is None else fl
-            # the fixed vertex's edges must stay outside the mobile edge (both in the mobile frame)
-            if _adjacent_ok(mobile.normals[e], fl, m, tol):
-                a_found.append(ContactSpec("A", e, f, m, mu))
-    b_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
-    a_found.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
-    return b_found + a_found
+    found: list[ContactSpec] = []
+    for kind in KINDS.values():  # type B first, then A; each sorted by fixed polygon and feature
+        of_kind: list[ContactSpec] = []
+        for f, poly in enumerate(fixed):
+            pts, edges = kind.detection_sets(pl, mobile, poly, f)
+            listed: list[list[float]] | None = None
+            for v, e in _candidates(pts, edges, tol):
+                listed = pts.tolist() if listed is None else listed
+                # the edges at the vertex must not enter the polygon of the edge (both in one frame)
+                if _adjacent_ok(edges.normals[e], listed, v, tol):
+                    mi, fi = kind.indices(v, e)
+                    of_kind.append(ContactSpec(kind.name, mi, f, fi, mu))
+        of_kind.sort(key=lambda c: (c.fixed, c.fixed_index, c.mobile_index))
+        found += of_kind
+    return found
 
 
 def _check_arguments(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol: float, mu: float) -> None:

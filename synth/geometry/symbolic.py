@@ -24,7 +24,6 @@ All generalized vectors are shape ``(3,)`` in ``(x, y, q)`` [length]; Hessians `
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -32,6 +31,7 @@ from numpy.typing import ArrayLike
 
 from synth._types import Array
 from synth.errors import IllPosedError
+from synth.model.kinds import KINDS
 from synth.model.problem import ContactSpec, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -47,29 +47,8 @@ def _gap_expression(problem: Problem, spec: ContactSpec, X: Any) -> Any:
     phi = q / problem.rho
     c, s = ca.cos(phi), ca.sin(phi)
 
-    def moved(v: Array) -> tuple[Any, Any]:
-        """``(x, y) + R(phi) v`` for a point ``v`` of {T}."""
-        return x + c * float(v[0]) - s * float(v[1]), y + s * float(v[0]) + c * float(v[1])
-
-    mobile = problem.mobile.vertices
-    fixed = problem.fixed[spec.fixed].vertices
-    if spec.type == "B":
-        a = fixed[spec.fixed_index]
-        b = fixed[(spec.fixed_index + 1) % fixed.shape[0]]
-        dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
-        length = math.hypot(dx, dy)
-        nx, ny = dy / length, -dx / length  # outward normal of the fixed edge (constant in {W})
-        wx, wy = moved(mobile[spec.mobile_index])
-        return nx * (wx - float(a[0])) + ny * (wy - float(a[1]))
-    u0 = mobile[spec.mobile_index]
-    u1 = mobile[(spec.mobile_index + 1) % mobile.shape[0]]
-    ax, ay = moved(u0)
-    bx, by = moved(u1)
-    dx, dy = bx - ax, by - ay
-    length = ca.sqrt(dx * dx + dy * dy)
-    nx, ny = dy / length, -dx / length  # outward normal of the moved mobile edge, in {W}
-    m = fixed[spec.fixed_index]
-    return nx * (float(m[0]) - ax) + ny * (float(m[1]) - ay)
+    return KINDS[spec.type].gap_expression(problem.mobile, problem.fixed[spec.fixed], spec.mobile_index,
+                                           spec.fixed_index, x, y, c, s)
 
 
 def gap_function(problem: Problem, spec: ContactSpec) -> casadi.Function:

@@ -18,6 +18,7 @@ from synth.checks import is_number, show
 from synth.errors import ProblemFileError
 from synth.geometry.contact import contact_geometry
 from synth.geometry.detect import detect_contacts
+from synth.model.kinds import KINDS
 from synth.model.overlap import penetration
 from synth.model.polygon import Polygon
 from synth.model.problem import (
@@ -45,8 +46,8 @@ MAX_FILE_BYTES = 16 * 1024 * 1024
 
 TOP_KEYS = {"name", "mu", "rho", "damping", "mobile", "fixed", "start", "goal", "contacts", "command",
             "uncertainty"}
-CONTACT_KEYS = {"B": {"type", "mobile_vertex", "fixed", "fixed_edge", "mu"},
-                "A": {"type", "mobile_edge", "fixed", "fixed_vertex", "mu"}}
+CONTACT_KEYS = {k.name: {"type", "fixed", "mu", *k.file_keys} for k in KINDS.values()}
+PLURAL = {"vertex": "vertices", "edge": "edges"}
 POSE_KEYS = {"x", "y", "phi"}
 COMMAND_KEYS = {"speed", "push", "beta"}
 UNCERTAINTY_KEYS = {"mu", "normal_angle", "position"}
@@ -327,7 +328,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
             raise rd.fail(f"contacts[{i}]", f"({c.describe()}) has gap {g.gap:.6g} at the start; a listed "
                           f"contact must hold there (|gap| <= {problem.tol:.3g})")
         if not g.inside_edge(problem.tol):
-            edge = f"fixed[{c.fixed}] edge {c.fixed_index}" if c.type == "B" else f"mobile edge {c.mobile_index}"
+            edge = c.kind.contact_edge(c.mobile_index, c.fixed, c.fixed_index)
             raise rd.fail(f"contacts[{i}]", f"({c.describe()}): the contact point ({g.c[0]:.6g}, {g.c[1]:.6g}) "
                           f"lies on the line of {edge} but outside the edge (edge parameter {g.edge_param:.6g}, "
                           "valid 0..1)")
@@ -416,35 +417,29 @@ def read_contact(rd: FieldReader, value: Any, i: int, mu: float, mobile: Polygon
     field = f"contacts[{i}]"
     if not isinstance(value, dict):
         raise rd.fail(field, "must be a table")
-    kind = rd.required(value, "type", field)
-    if kind not in ("A", "B"):
-        raise rd.fail(f"{field}.type", f"= {show(kind)}; valid: \"A\" (mobile edge against fixed vertex) or "
-                      "\"B\" (mobile vertex against fixed edge)")
-    rd.table(value, field, CONTACT_KEYS[kind])
+    name = rd.required(value, "type", field)
+    if not isinstance(name, str) or name not in KINDS:
+        valid = " or ".join(f'"{k.name}" (mobile {k.mobile_feature} against fixed {k.fixed_feature})'
+                            for k in sorted(KINDS.values(), key=lambda k: k.name))
+        raise rd.fail(f"{field}.type", f"= {show(name)}; valid: {valid}")
+    kind = KINDS[name]
+    rd.table(value, field, CONTACT_KEYS[name])
     f = rd.integer(rd.required(value, "fixed", field), f"{field}.fixed")
     if not 0 <= f < len(fixed):
         there = ("there is 1 [[fixed]] polygon (valid: 0)" if len(fixed) == 1
                  else f"there are {len(fixed)} [[fixed]] polygons (valid: 0..{len(fixed) - 1})")
         raise rd.fail(f"{field}.fixed", f"= {f}, but {there}")
-    nf = fixed[f].n
-    if kind == "B":
-        mi = rd.integer(rd.required(value, "mobile_vertex", field), f"{field}.mobile_vertex")
-        fi = rd.integer(rd.required(value, "fixed_edge", field), f"{field}.fixed_edge")
-        if not 0 <= mi < mobile.n:
-            raise rd.fail(f"{field}.mobile_vertex", f"= {mi}, but the mobile polygon has {mobile.n} vertices "
-                          f"(valid: 0..{mobile.n - 1})")
-        if not 0 <= fi < nf:
-            raise rd.fail(f"{field}.fixed_edge", f"= {fi}, but fixed[{f}] has {nf} edges (valid: 0..{nf - 1})")
-    else:
-        mi = rd.integer(rd.required(value, "mobile_edge", field), f"{field}.mobile_edge")
-        fi = rd.integer(rd.required(value, "fixed_vertex", field), f"{field}.fixed_vertex")
-        if not 0 <= mi < mobile.n:
-            raise rd.fail(f"{field}.mobile_edge", f"= {mi}, but the mobile polygon has {mobile.n} edges "
-                          f"(valid: 0..{mobile.n - 1})")
-        if not 0 <= fi < nf:
-            raise rd.fail(f"{field}.fixed_vertex", f"= {fi}, but fixed[{f}] has {nf} vertices (valid: 0..{nf - 1})")
+    indices = []
+    for key, feature, poly, owner in ((kind.file_keys[0], kind.mobile_feature, mobile, "the mobile polygon"),
+                                      (kind.file_keys[1], kind.fixed_feature, fixed[f], f"fixed[{f}]")):
+        k = rd.integer(rd.required(value, key, field), f"{field}.{key}")
+        if not 0 <= k < poly.n:
+            raise rd.fail(f"{field}.{key}", f"= {k}, but {owner} has {poly.n} {PLURAL[feature]} "
+                          f"(valid: 0..{poly.n - 1})")
+        indices.append(k)
+    mi, fi = indices
     cmu = rd.friction(value["mu"], f"{field}.mu") if "mu" in value else mu
-    return ContactSpec(kind, mi, f, fi, cmu)
+    return ContactSpec(name, mi, f, fi, cmu)
 
 
 def _uncertainty(rd: FieldReader, value: Any, mu: float, contacts: tuple[ContactSpec, ...]) -> Uncertainty:

@@ -10,13 +10,14 @@ import math
 import numbers
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from synth._types import Array
 from synth.checks import check_index, check_instance, check_number, check_vector, is_number, show
 from synth.errors import InputError
+from synth.model.kinds import KINDS, ContactKind, kind
 from synth.model.polygon import Polygon
 
 # ---------------------------------------------------------------- valid ranges (docs/problem-format.md)
@@ -97,12 +98,12 @@ class Pose:
 class ContactSpec:
     """One basic contact, by the features involved.
 
-    Type ``"B"``: mobile vertex ``mobile_index`` against edge ``fixed_index`` of fixed polygon
-    ``fixed``. Type ``"A"``: mobile edge ``mobile_index`` against vertex ``fixed_index`` of fixed
-    polygon ``fixed``. ``mu`` is the friction coefficient of this contact.
+    ``type`` names its kind (:data:`synth.model.kinds.KINDS`): type B, mobile vertex ``mobile_index``
+    against edge ``fixed_index`` of fixed polygon ``fixed``; type A, mobile edge ``mobile_index`` against
+    vertex ``fixed_index`` of fixed polygon ``fixed``. ``mu`` is the friction coefficient of this contact.
     """
 
-    type: Literal["A", "B"]
+    type: str
     mobile_index: int
     fixed: int
     fixed_index: int
@@ -111,11 +112,10 @@ class ContactSpec:
     def __post_init__(self) -> None:
         m, f, k, mu = self.mobile_index, self.fixed, self.fixed_index, self.mu
         if (type(m) is int and type(f) is int and type(k) is int and type(mu) is float and m >= 0 and f >= 0
-                and k >= 0 and 0.0 <= mu < math.inf and (self.type == "B" or self.type == "A")):
+                and k >= 0 and 0.0 <= mu < math.inf and self.type in KINDS):
             return  # the common case, quickly (contact detection builds these at every simulation step)
-        if self.type not in ("A", "B") or not isinstance(self.type, str):
-            raise InputError(f"ContactSpec.type = {show(self.type)}; valid: 'A' (mobile edge against fixed vertex) "
-                             "or 'B' (mobile vertex against fixed edge)")
+        if not isinstance(self.type, str) or self.type not in KINDS:
+            kind(self.type, "ContactSpec.type")
         for name in ("mobile_index", "fixed", "fixed_index"):
             k = getattr(self, name)
             if isinstance(k, (bool, np.bool_)) or not isinstance(k, numbers.Integral) or k < 0:
@@ -123,11 +123,19 @@ class ContactSpec:
         if not (is_number(self.mu) and 0.0 <= self.mu < math.inf):
             raise InputError(f"ContactSpec.mu = {show(self.mu)} must be a finite number >= 0")
 
+    @property
+    def kind(self) -> ContactKind:
+        """The contact's kind (:mod:`synth.model.kinds`): its features and C-face."""
+        return KINDS[self.type]
+
     def describe(self) -> str:
-        """Short human-readable name, e.g. ``B: mobile vertex 0 / fixed[0] edge 2``."""
-        if self.type == "B":
-            return f"B: mobile vertex {self.mobile_index} / fixed[{self.fixed}] edge {self.fixed_index}"
-        return f"A: mobile edge {self.mobile_index} / fixed[{self.fixed}] vertex {self.fixed_index}"
+        """Readable name, e.g. ``B: mobile vertex 0 / fixed[0] edge 2``."""
+        return KINDS[self.type].describe(self.mobile_index, self.fixed, self.fixed_index)
+
+    def label(self) -> str:
+        """Short label for tables, files and legends, e.g. ``B v0|f0.e2`` (type; mobile vertex ``v`` or edge ``e``
+        and its index; ``|``; fixed polygon ``f0``, its edge or vertex)."""
+        return KINDS[self.type].label(self.mobile_index, self.fixed, self.fixed_index)
 
     def key(self) -> tuple[str, int, int, int]:
         """Identity of the contact, independent of its friction coefficient."""

@@ -101,7 +101,6 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     xy = np.array([[p.x, p.y] for p in poses])
     ax.plot(xy[:, 0], xy[:, 1], "-", color="#08519c", lw=1.0)
     scale = 0.3 * problem.size / max(1e-300, max((max(s.lam_n, default=0.0) for s in steps), default=0.0) or 1.0)
-    from synth.analysis.simulation import _key
     from synth.geometry.contact import contact_geometry
 
     for i in idx[:-1] if len(idx) > 1 else idx:
@@ -109,7 +108,7 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
             continue
         s = steps[i]
         for key, ln, lt in zip(s.contacts, s.lam_n, s.lam_t, strict=True):
-            spec = next(c for c in _all_specs(problem, s.pose) if _key(c) == key)
+            spec = next(c for c in _all_specs(problem, s.pose) if c.label() == key)
             g = contact_geometry(problem, spec, s.pose)
             f = ln * g.n + lt * g.t
             if float(np.linalg.norm(f)) > 0:

@@ -46,16 +46,10 @@ def ruling_segment(problem: Problem, spec: ContactSpec, phi: float,
     array (2, 3)
         The points ``(x, y, rho phi)`` at ``s = edge_range[0]`` and ``s = edge_range[1]``.
     """
-    R = _rot(phi)
     out = []
     for s in edge_range:
-        if spec.type == "B":
-            a, b = problem.fixed[spec.fixed].edge(spec.fixed_index)
-            xy = a + s * (b - a) - R @ problem.mobile.vertices[spec.mobile_index]
-        else:
-            u0, u1 = problem.mobile.edge(spec.mobile_index)
-            m = problem.fixed[spec.fixed].vertices[spec.fixed_index]
-            xy = m - R @ (u0 + s * (u1 - u0))
+        xy = spec.kind.ruling_point(problem.mobile, problem.fixed[spec.fixed], spec.mobile_index, spec.fixed_index,
+                                    phi, s)
         out.append([float(xy[0]), float(xy[1]), problem.rho * phi])
     return np.array(out)
 
@@ -84,22 +78,8 @@ def valid_phi_interval(problem: Problem, spec: ContactSpec, phi0: float | None =
         If the contact does not exist at ``phi0``.
     """
     phi0 = problem.start.phi if phi0 is None else phi0
-    centers = []
-    if spec.type == "B":
-        verts = problem.mobile.vertices
-        v = verts[spec.mobile_index]
-        n = problem.fixed[spec.fixed].edge_normal(spec.fixed_index)
-        psi = math.atan2(n[1], n[0])
-        for w in (verts[spec.mobile_index - 1], verts[(spec.mobile_index + 1) % len(verts)]):
-            d = w - v
-            centers.append(psi - math.atan2(d[1], d[0]))
-    else:
-        verts = problem.fixed[spec.fixed].vertices
-        m = verts[spec.fixed_index]
-        n_T = problem.mobile.edge_normal(spec.mobile_index)
-        for w in (verts[spec.fixed_index - 1], verts[(spec.fixed_index + 1) % len(verts)]):
-            d = w - m
-            centers.append(math.atan2(d[1], d[0]) - math.atan2(n_T[1], n_T[0]))
+    centers = spec.kind.adjacency_centers(problem.mobile, problem.fixed[spec.fixed], spec.mobile_index,
+                                          spec.fixed_index)
     lo, hi = -math.inf, math.inf
     for c in centers:
         c = _wrap_near(c, phi0)
