@@ -31,6 +31,7 @@ from synth.forward.polytope import _polytope
 from synth.forward.results import GROUP_FACTOR, MAX_CONTACTS, SEP, SLIDE_NEG, SLIDE_POS, STICK, Prediction, Solution
 from synth.forward.validate import _as_velocity, _check_tol
 from synth.geometry.state import ContactState
+from synth.model.damping import damping_defect
 
 
 class ForwardModel:
@@ -62,18 +63,11 @@ class ForwardModel:
         if K > MAX_CONTACTS:
             raise InputError(f"the forward model handles at most {MAX_CONTACTS} contacts, this state has {K}")
         B = np.asarray(state.damping, dtype=float)
-        if B.shape != (3, 3) or not np.all(np.isfinite(B)):
-            raise InputError(f"the damping matrix must be a finite 3x3 array, got {B!r}")
+        defect = damping_defect(B)
+        if defect is not None:
+            raise InputError(f"the damping matrix {defect}; B must be symmetric positive definite, got "
+                             f"{B.tolist() if B.size <= 9 else B.shape}")
         Bl = B.tolist()
-        bmax = max(abs(x) for r in Bl for x in r)
-        if max(abs(Bl[i][j] - Bl[j][i]) for i in range(3) for j in range(3)) > 1e-12 * bmax:
-            raise InputError(f"the damping matrix must be symmetric, got {Bl}")
-        m2 = Bl[0][0] * Bl[1][1] - Bl[0][1] * Bl[1][0]
-        m3 = (Bl[0][0] * (Bl[1][1] * Bl[2][2] - Bl[1][2] * Bl[2][1])
-              - Bl[0][1] * (Bl[1][0] * Bl[2][2] - Bl[1][2] * Bl[2][0])
-              + Bl[0][2] * (Bl[1][0] * Bl[2][1] - Bl[1][1] * Bl[2][0]))
-        if not (Bl[0][0] > 0 and m2 > 0 and m3 > 0):
-            raise InputError(f"the damping matrix must be positive definite, got {Bl}")
         self.K = K
         self.B = B
         self._Bl = Bl

@@ -18,13 +18,13 @@ from synth.checks import is_number, show
 from synth.errors import ProblemFileError
 from synth.geometry.contact import contact_geometry
 from synth.geometry.detect import detect_contacts
+from synth.model.damping import MAX_DAMPING_CONDITION, damping_condition, damping_defect
 from synth.model.kinds import KINDS
 from synth.model.overlap import penetration
 from synth.model.polygon import Polygon
 from synth.model.problem import (
     BODY_REACH,
     MAGNITUDE_RANGE,
-    MAX_DAMPING_CONDITION,
     MAX_VERTEX_PAIRS,
     MAX_VERTICES,
     MU_MAX,
@@ -36,8 +36,6 @@ from synth.model.problem import (
     Pose,
     Problem,
     Uncertainty,
-    damping_condition,
-    is_spd,
 )
 from synth.model.simple import polygon_defects
 
@@ -371,12 +369,9 @@ def _damping(rd: FieldReader, value: Any) -> np.ndarray:
         if big > hi:
             raise rd.fail("damping", f"has an entry of magnitude {big:.6g}, out of range: at most {hi:g} (forces, "
                           "damping x speed, and their squares must stay finite)")
-        if not np.allclose(B, B.T, rtol=0, atol=1e-12 * big):  # relative: the unit of force is arbitrary
-            raise rd.fail("damping", f"= {show(value)} is not symmetric; B must be symmetric positive definite")
-        if not is_spd(B):
-            ev = np.linalg.eigvalsh(B)
-            raise rd.fail("damping", f"= {show(value)} is not positive definite (eigenvalues "
-                          f"{np.round(ev, 6).tolist()}); B must be symmetric positive definite")
+        defect = damping_defect(B)
+        if defect is not None:
+            raise rd.fail("damping", f"= {show(value)} {defect}; B must be symmetric positive definite")
         small = float(np.min(np.linalg.eigvalsh(B)))
         if small < lo:
             raise rd.fail("damping", f"has smallest eigenvalue {small:.6g}, out of range: at least {lo:g} (its "

@@ -271,30 +271,6 @@ class Problem:
         return replace(self, contacts=check_specs(self, contacts), contacts_detected=False)
 
 
-#: Largest condition number ``lambda_max(B) / lambda_min(B)`` accepted for the damping matrix: beyond it
-#: ``B^-1`` has fewer than 8 correct digits in double precision.
-MAX_DAMPING_CONDITION = 1e8
-
-
-def damping_condition(B: Array) -> float:
-    """``lambda_max(B) / lambda_min(B)`` of a symmetric positive definite ``B``."""
-    ev = np.linalg.eigvalsh(np.asarray(B, dtype=float))
-    return float(ev[-1] / ev[0])
-
-
-def is_spd(B: Array) -> bool:
-    """Whether ``B`` is symmetric positive definite (Cholesky succeeds, symmetric to 1e-12 of its largest entry)."""
-    if B.shape != (3, 3) or not np.all(np.isfinite(B)):
-        return False
-    if not np.allclose(B, B.T, rtol=0, atol=1e-12 * float(np.max(np.abs(B)))):
-        return False
-    try:
-        np.linalg.cholesky(B)
-    except np.linalg.LinAlgError:
-        return False
-    return math.isfinite(float(np.linalg.cond(B))) and float(np.min(np.linalg.eigvalsh(B))) > 0
-
-
 def check_problem(problem: Any, what: str = "problem") -> Problem:
     """``problem`` if it is a :class:`Problem`, else :class:`InputError` (build one with ``synth.load_problem``)."""
     if not isinstance(problem, Problem):
