@@ -25,7 +25,7 @@ from synth._types import Array
 from synth.commands.result import PRESS_TOL, Command
 from synth.errors import IllPosedError
 from synth.geometry import vec3
-from synth.geometry.desired import desired_velocity_t, mode_of_slip
+from synth.geometry.desired import desired_velocity_floats, mode_of_slip
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import ContactSpec, Pose, Problem
 
@@ -61,7 +61,7 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     pose = state.pose
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_t = desired_velocity_t(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
+    v_t = desired_velocity_floats(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
     senses = []
     edges = []
     modes = []

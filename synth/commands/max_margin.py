@@ -41,7 +41,7 @@ from synth.commands.qp.tracking import synthesize_from_state
 from synth.commands.result import Command
 from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from synth.forward import predict
-from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_t
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
 
@@ -115,7 +115,7 @@ def max_margin_command(state: ContactState, p2: Array, *, speed: float, push: fl
     pose = state.pose
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_tt = desired_velocity_t(state.contacts, p1, p2t, speed, tol=tol)
+    v_tt = desired_velocity_floats(state.contacts, p1, p2t, speed, tol=tol)
     v_t = np.array(v_tt)
     modes = desired_modes(state.contacts, v_tt)
     K = len(modes)

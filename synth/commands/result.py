@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from synth._types import Array
+from synth.forward.results import Prediction
 
 #: Relative size of ``n'^T B^-1 d`` (against ``|n'| |B^-1 d|``) at or below which a sliding contact's
 #: reaction along its cone edge ``d`` does not press it (the closed form and the QP refuse such a mode).
@@ -62,7 +63,7 @@ class Command:
     v_t: Array
     v_f: Array
     desired_modes: tuple[str, ...]
-    predicted: Any = None
+    predicted: Prediction | None = None
     solver: SolverInfo | None = None
     details: dict[str, Any] = field(default_factory=dict)
 

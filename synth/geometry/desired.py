@@ -21,7 +21,7 @@ from synth.geometry.contact import ContactGeometry
 STICK_REL_TOL = 1e-9
 
 
-def desired_velocity_t(contacts: tuple[ContactGeometry, ...], p1: Vec3, p2: Vec3, speed: float, *,
+def desired_velocity_floats(contacts: tuple[ContactGeometry, ...], p1: Vec3, p2: Vec3, speed: float, *,
                        paper_literal: bool = False, tol: float = 1e-12) -> Vec3:
     """:func:`desired_velocity` on plain-float 3-tuples (the hot path)."""
     d = (p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2])
@@ -77,7 +77,7 @@ def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array
     IllPosedError
         At the goal, with no or more than two contacts, or when the goal gives no direction.
     """
-    v = desired_velocity_t(contacts, (float(p1[0]), float(p1[1]), float(p1[2])),
+    v = desired_velocity_floats(contacts, (float(p1[0]), float(p1[1]), float(p1[2])),
                            (float(p2[0]), float(p2[1]), float(p2[2])), speed, paper_literal=paper_literal, tol=tol)
     return np.array(v)
 

@@ -117,7 +117,7 @@ def reaction_columns(state: ContactState, modes: tuple[str, ...]) -> tuple[Array
     Sliding contact ``k`` with sense ``sigma``: one column ``n'_k - sigma mu_k v_f_k``.
     Sticking contact: columns ``n'_k`` and ``v_f_k``.
     """
-    cols, meta = reaction_columns_t(state, modes)
+    cols, meta = reaction_columns_floats(state, modes)
     return np.array(cols).T, meta
 
 
@@ -130,7 +130,7 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     contacts is ``lam*_k = s beta_k / (|d_k| |sum_j beta_j d_hat_j|)``; tangential forces of
     sticking contacts get target 0.
     """
-    cols, meta = reaction_columns_t(state, modes)
+    cols, meta = reaction_columns_floats(state, modes)
     ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]  # the normal columns are the d_k
     return np.array(target_split(ds, [vec3.norm(d) for d in ds], state.W_rows, push, beta, meta))
 
@@ -355,7 +355,7 @@ def force_columns(modes: tuple[str, ...]) -> list[tuple[int, str]]:
     return [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
 
 
-def reaction_columns_t(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
+def reaction_columns_floats(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
                                                                            list[tuple[int, str]]]:
     """:func:`reaction_columns` as plain-float 3-tuples."""
     cols: list[tuple[float, float, float]] = []

@@ -45,7 +45,7 @@ def build_nominal_qp(state: ContactState, modes: tuple[str, ...], v_t: Array, ta
     Raises IllPosedError (see :func:`check_presses`) for a sliding contact whose reaction does not
     press it, where the QP would be meaningless (:func:`build_command_qp` leaves that check to its caller).
     """
-    return build_nominal_qp_t(state, modes, (float(v_t[0]), float(v_t[1]), float(v_t[2])), push=push,
+    return build_nominal_qp_floats(state, modes, (float(v_t[0]), float(v_t[1]), float(v_t[2])), push=push,
                               force_weight=force_weight, targets=targets.tolist())
 
 
@@ -66,7 +66,7 @@ class NominalParts(NamedTuple):
     sense: NDArray[np.intc]
 
 
-def build_nominal_qp_t(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
+def build_nominal_qp_floats(state: ContactState, modes: tuple[str, ...], vt: tuple[float, float, float], *, push: float,
                        force_weight: float = 0.1, beta: tuple[float, ...] = (1.0, 1.0),
                        targets: list[float] | None = None, W_rows: WRows | None = None) -> CommandQP:
     """:func:`build_nominal_qp` on plain floats: :func:`nominal_parts` as a :class:`CommandQP`."""

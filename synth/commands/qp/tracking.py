@@ -28,12 +28,12 @@ from synth.commands.qp.build import (
     force_targets,
     reaction_columns,
 )
-from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
+from synth.commands.qp.nominal import build_nominal_qp_floats, nominal_parts
 from synth.commands.result import Command, SolverInfo
 from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
 from synth.geometry import vec3
-from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_t
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
 
@@ -147,7 +147,7 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
     """Desired motion ``v_t`` (Props. 5 and 7) and modes."""
     pose = state.pose
     g0, g1, g2 = p2.tolist() if type(p2) is np.ndarray else (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi), (g0, g1, g2), speed, tol=tol)
+    v_tt = desired_velocity_floats(state.contacts, (pose.x, pose.y, state.rho * pose.phi), (g0, g1, g2), speed, tol=tol)
     return v_tt, desired_modes(state.contacts, v_tt)
 
 
@@ -199,7 +199,7 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
         _, xl, info = fast(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
-        qp = build_nominal_qp_t(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
+        qp = build_nominal_qp_floats(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                                 W_rows=Wn)  # type: ignore[arg-type]
         x, info = solve_qp(qp, solver)
         xl = None if x is None else x.tolist()
