@@ -296,8 +296,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from synth.analysis.pool import Interrupted
     from synth.analysis.records import RECORDS
-    from synth.analysis.sweep import load_source, sweep
+    from synth.analysis.sweep import sweep
     from synth.errors import SynthError
+    from synth.io.task_file import load_source
     from synth.report.sweep import summary_text, write_sweep
 
     source = load_source(args.file)
@@ -344,7 +345,8 @@ def cmd_task(args: argparse.Namespace) -> int:
     """Execute a task file's steps end to end."""
     from pathlib import Path
 
-    from synth.analysis.task import load_task, run_task
+    from synth.analysis.task import run_task
+    from synth.io.task_file import load_task
 
     task = load_task(args.file)
     stem = f"{task.name or Path(args.file).stem}-{args.method}"

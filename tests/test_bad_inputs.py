@@ -275,7 +275,7 @@ def _sweep(source: Any = None, samples: int = 2, **kw: Any) -> Any:
 
 def _load_source(text: str) -> Any:
     """load_source of ``text`` written to a temporary file."""
-    from synth.analysis.sweep import load_source
+    from synth.io.task_file import load_source
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "p.toml"
@@ -284,13 +284,14 @@ def _load_source(text: str) -> Any:
 
 
 def _load_task(path: Any) -> Any:
-    from synth.analysis.task import load_task
+    from synth.io.task_file import load_task
 
     return load_task(path)
 
 
 def _run_task(**kw: Any) -> Any:
-    from synth.analysis.task import load_task, run_task
+    from synth.analysis.task import run_task
+    from synth.io.task_file import load_task
 
     return run_task(load_task(TASK), **kw)
 

@@ -108,7 +108,7 @@ def test_failing_examples_fail_as_shown(path: Path, line: int, cmd: str, shown: 
 def test_toml_blocks_are_valid(path: Path) -> None:
     """Every toml block parses; every one with a [mobile] table is a valid problem (a valid task
     when it has [[steps]], docs/task-format.md)."""
-    from synth.analysis.task import make_task
+    from synth.io.task_file import make_task
 
     for line, body in _blocks(path, "toml"):
         data = tomllib.loads(body)

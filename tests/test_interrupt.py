@@ -122,7 +122,8 @@ def check_partial_outputs(out: Path, k: int, n: int) -> None:
 def test_ctrl_c_stops_a_sweep_keeps_every_finished_sample_and_exits_130(tmp_path, workers, target):
     """SIGINT mid-run: exit 130, no traceback, no process of the run left, the kept samples named on stderr, and
     the records, CSV and summary hold exactly those samples, marked partial."""
-    from synth.analysis.sweep import load_source, run_sample, sample_specs
+    from synth.analysis.sweep import run_sample, sample_specs
+    from synth.io.task_file import load_source
 
     out = tmp_path / "d"
     run = Run(sweep_args(out, 2000, workers), tmp_path)
@@ -289,7 +290,8 @@ def cluster(tmp_path) -> Iterator[tuple[str, subprocess.Popen[str]]]:
 def test_a_scheduler_lost_mid_run_is_a_clear_error_and_resume_finishes(tmp_path, cluster):
     """The scheduler dies after a few samples: exit 1 with a message naming it, the finished samples stay in the
     records, and --resume (on local workers) finishes with the CSV of an uninterrupted run."""
-    from synth.analysis.sweep import load_source, sweep
+    from synth.analysis.sweep import sweep
+    from synth.io.task_file import load_source
 
     address, proc = cluster
     n, out = 80, tmp_path / "d"

@@ -91,7 +91,8 @@ def _record_replaces(monkeypatch):
 def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
     """samples.csv, summary.json and both plots (and the manifest) each come from a temporary file in the same
     directory, renamed over the target."""
-    from synth.analysis.sweep import load_source, sweep
+    from synth.analysis.sweep import sweep
+    from synth.io.task_file import load_source
     from synth.report.sweep import write_sweep
 
     res = sweep(load_source(BOX), 2, workers=1, methods=("closed-form",), scales=(1.0,))

@@ -19,9 +19,10 @@ from synth.analysis.plant import Perturbation, default_start_error, draw_plant, 
 from synth.analysis.pool import Interrupted
 from synth.analysis.records import SampleRecords, sweep_header
 from synth.analysis.simulation import penetration_depth
-from synth.analysis.sweep import SweepResult, load_source, run_sample, sample_specs, sweep, wilson_interval
-from synth.analysis.task import Task, load_task
+from synth.analysis.sweep import SweepResult, run_sample, sample_specs, sweep, wilson_interval
 from synth.errors import InputError
+from synth.io.task_file import load_source, load_task
+from synth.model.task import Task
 from synth.report.sweep import plot_margins, plot_success, summary_text, write_sweep
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from synth import ContactSpec, ProblemFileError
-from synth.analysis.task import load_task, make_task, run_task
+from synth.analysis.task import run_task
+from synth.io.task_file import load_task, make_task
 
 ROOT = Path(__file__).resolve().parents[1]
 PEG = ROOT / "tasks" / "peg-in-hole-chamfer.toml"

@@ -37,10 +37,10 @@ import numpy as np
 
 from synth._types import Array
 from synth.analysis.simulation import penetration_depth
-from synth.analysis.task import Task
 from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometry
 from synth.model.polygon import Polygon
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
+from synth.model.task import Task
 
 
 def _rot(a: float) -> Array:

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from synth.analysis.pool import deferred_sigint
-from synth.analysis.task import Task
 from synth.errors import InputError
 from synth.io.outputs import atomic_write
 from synth.model.problem import Problem
+from synth.model.task import Task
 
 #: Name of the per-sample records file in a sweep's output directory.
 RECORDS = "samples.jsonl"

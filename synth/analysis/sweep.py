@@ -36,12 +36,13 @@ from synth.analysis.plant import default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
 from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
 from synth.analysis.simulation import SimulationResult, simulate_safely
-from synth.analysis.task import Task, TaskResult, is_task_data, make_task, run_task
+from synth.analysis.task import TaskResult, run_task
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
 from synth.io.outputs import atomic_write
 from synth.io.progress import Progress
 from synth.model.problem import Problem
+from synth.model.task import Task
 
 #: Default scales of the uncertainty set (and of the start error).
 DEFAULT_SCALES = (0.25, 0.5, 1.0, 1.5, 2.0)
@@ -74,13 +75,6 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     return (lo, hi)
 
 
-def load_source(path: str | Path) -> Problem | Task:
-    """Load a problem file or a task file (a file with ``[[steps]]``)."""
-    from synth.io.problem_file import make_problem, read_toml
-
-    p = str(path)
-    data = read_toml(path)  # the problem files' reader: the same errors (missing, unreadable, not TOML, ...)
-    return make_task(data, path=p) if is_task_data(data) else make_problem(data, path=p)
 
 
 
