@@ -334,8 +334,7 @@ def run_cli(args: list[str]) -> subprocess.CompletedProcess[str]:
 
 def _file_cases() -> list[tuple[str, list[str], str, int]]:
     """(id, argv, regex of the error line, exit code) for every bad problem and task file."""
-    from .test_problem_file import BAD_CASES
-    from .test_task import BAD_FILES
+    from .bad_cases import BAD_CASES, BAD_FILES
 
     cases = []
     for path in sorted((ROOT / "tests" / "bad_problems").glob("*.toml")):

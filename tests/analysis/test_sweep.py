@@ -25,7 +25,7 @@ from synth.io.task_file import load_source, load_task
 from synth.model.task import Task
 from synth.report.sweep import plot_margins, plot_success, summary_text, write_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
 PEG_TASK = ROOT / "tasks" / "peg-in-hole-chamfer.toml"
 N = 6

@@ -15,7 +15,9 @@ from synth import ContactSpec, ProblemFileError
 from synth.analysis.task import run_task
 from synth.io.task_file import load_task, make_task
 
-ROOT = Path(__file__).resolve().parents[1]
+from ..bad_cases import BAD_FILES
+
+ROOT = Path(__file__).resolve().parents[2]
 PEG = ROOT / "tasks" / "peg-in-hole-chamfer.toml"
 BAD = ROOT / "tests" / "bad_tasks"
 
@@ -82,34 +84,6 @@ def test_wrong_contacts_at_a_step_start_fail_that_step(peg):
     assert res.reason == "chamfer: wrong-contacts"
 
 
-BAD_FILES = {
-    "top-level-goal.toml": ("goal", "a task has no top-level goal"),
-    "no-steps.toml": ("steps", "is missing (required)"),
-    "step-until-unknown.toml": ("steps[1].until", "= 'forever'; valid: \"goal\""),
-    "step-contacts-word.toml": ("steps[0].contacts", "write contacts = \"none\" for a free motion"),
-    "step-contact-edge-out-of-range.toml": ("steps[1].contacts[0].fixed_edge", "= 12, but fixed[0] has 10 edges"),
-    "step-goal-off-contact.toml": ("steps[3].goal", "has gap 0.1 at the step's goal"),
-    "free-step-push.toml": ("steps[0].command.push", "only speed applies"),
-    "free-step-until-lost.toml": ("steps[0].until", "needs declared contacts"),
-    "first-step-contacts-not-at-start.toml": ("steps[0].contacts", "must be the contacts at the start, which are: "
-                                                                   "none"),
-    "step-unknown-field.toml": ("steps[2].speed", "unknown field; valid fields here are command, contacts, goal"),
-    "step-three-contacts.toml": ("steps[4].contacts", "has 3 contacts; a step maintains one or two"),
-    "step-goal-x-huge.toml": ("steps[0].goal.x", "= 1e+308 is out of range"),
-    "step-goal-phi-huge.toml": ("steps[0].goal.phi", "= 100000.0 is out of range: valid [-1000, 1000]"),
-    "step-goal-missing.toml": ("steps[2].goal", "is missing (required)"),
-    "step-command-speed-tiny.toml": ("steps[4].command.speed", "= 1e-308 is out of range: valid [1e-30, 1e+30]"),
-    "step-command-unknown-field.toml": ("steps[4].command.force",
-                                        "unknown field; valid fields here are beta, push, speed"),
-    "step-contact-mu-too-large.toml": ("steps[1].contacts[0].mu", "= 10000.0 is out of range: valid [0, 1000]"),
-    "step-repeated-contact.toml": ("steps[4].contacts[1]", "repeats contacts[0]"),
-    "step-contacts-empty.toml": ("steps[0].contacts", 'is empty; write contacts = "none" for a free motion'),
-    "step-contacts-number.toml": ("steps[0].contacts", 'must be "none" or [[steps.contacts]] tables'),
-    "step-name-not-string.toml": ("steps[0].name", "must be a string, got 1"),
-    "steps-not-tables.toml": ("steps", "must be one or more [[steps]] tables"),
-    "task-mu-too-large.toml": ("mu", "= 1e+308 is out of range: valid [0, 1000]"),
-    "task-start-far.toml": ("start.x", "= 1000000000.0 is out of range"),
-}
 
 
 @pytest.mark.parametrize("name", sorted(BAD_FILES))

@@ -20,9 +20,9 @@ from synth.errors import SynthError
 from synth.forward import predict
 from synth.geometry.state import contact_state
 
-from .strategies import SETTINGS, scenarios
+from ..strategies import SETTINGS, scenarios
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
 
 

@@ -17,9 +17,9 @@ from synth.commands.synthesize import synthesize
 from synth.forward import predict
 from synth.geometry.state import contact_state
 
-from .strategies import box_problem, rot
+from ..strategies import box_problem, rot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TABLE = [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]
 
 

@@ -13,7 +13,7 @@ from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import contact_state
 from synth.model.problem import Uncertainty
 
-from .strategies import SETTINGS, scenarios
+from ..strategies import SETTINGS, scenarios
 
 
 @settings(**SETTINGS)

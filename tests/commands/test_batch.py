@@ -13,7 +13,7 @@ from synth.commands.qp.batch import ContactArrays, synthesize_many
 from synth.commands.synthesize import synthesize
 from synth.geometry.state import contact_state
 
-from .strategies import SETTINGS, scenarios
+from ..strategies import SETTINGS, scenarios
 
 
 @settings(**{**SETTINGS, "max_examples": 60})

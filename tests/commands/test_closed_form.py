@@ -14,7 +14,7 @@ from synth.forward import predict
 from synth.geometry.desired import desired_velocity
 from synth.geometry.state import contact_state
 
-from .strategies import SETTINGS, box_problem, rot, scenarios
+from ..strategies import SETTINGS, box_problem, rot, scenarios
 
 TABLE = [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]
 

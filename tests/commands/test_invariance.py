@@ -19,9 +19,9 @@ from synth.io.problem_file import make_problem, read_toml
 from synth.model.polygon import Polygon
 from synth.model.problem import Pose, Uncertainty
 
-from .strategies import SETTINGS, scenarios
+from ..strategies import SETTINGS, scenarios
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
 B_SCALES = [1e-9, 1e-6, 1e-3, 1e3, 1e6, 1e9]
 L_SCALES = [1e-6, 1e-3, 1e3, 1e6]

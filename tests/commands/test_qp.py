@@ -17,7 +17,7 @@ from synth.commands.qp.nominal import build_nominal_qp
 from synth.geometry.desired import desired_modes, desired_velocity
 from synth.geometry.state import contact_state
 
-from .strategies import SETTINGS, scenarios
+from ..strategies import SETTINGS, scenarios
 
 
 def _random_spd(rng: np.random.Generator) -> np.ndarray:

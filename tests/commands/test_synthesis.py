@@ -19,9 +19,9 @@ from synth.forward import predict
 from synth.geometry.state import contact_state
 from synth.model.problem import Uncertainty
 
-from .strategies import SETTINGS, box_problem, rot, scenarios
+from ..strategies import SETTINGS, box_problem, rot, scenarios
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
 TABLE = [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]
 

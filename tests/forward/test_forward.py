@@ -6,31 +6,25 @@ import json
 import math
 import subprocess
 import sys
-import tomllib
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from synth import make_problem
 from synth.errors import IllPosedError, InputError, SynthError
 from synth.forward import predict
 from synth.forward.lcp import solve_all
 from synth.forward.reference import ForwardModel
 from synth.forward.results import Prediction, Solution
-from synth.geometry.contact import ContactGeometry, basic_contact
-from synth.geometry.state import ContactState, contact_state
-from synth.model.polygon import Polygon
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.state import ContactState
 from synth.model.problem import Pose
 
-from .test_polytope import boxed_ranges
+from .states import BOX_FILE, ROOT, box_state, boxed_ranges, lever_state, polygon_state, random_state, wedge_state
 
 Array = NDArray[np.float64]
-ROOT = Path(__file__).resolve().parent.parent
-BOX_FILE = ROOT / "problems" / "box-on-table.toml"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -38,85 +32,16 @@ BOX_FILE = ROOT / "problems" / "box-on-table.toml"
 # ---------------------------------------------------------------------------------------------
 
 
-def box_state(mu: float = 0.3, damping: Any = 1.0) -> ContactState:
-    """The box of problems/box-on-table.toml (two type-B contacts on the table), friction ``mu``, damping
-    ``B = damping I`` (or the 3x3 ``damping``) set on the state (so that the forward model can be tried beyond the
-    problem file's ranges)."""
-    data = tomllib.loads(BOX_FILE.read_text())
-    data["mu"] = mu
-    for c in data["contacts"]:
-        c.pop("mu", None)
-    st = contact_state(make_problem(data))
-    B = np.asarray(damping, dtype=float)
-    return replace(st, damping=B * np.eye(3) if B.ndim == 0 else B)
 
 
-def wedge_state(mu: float, phi: float = 0.2, a: float = 1.0, c: float = 0.5) -> ContactState:
-    """A 2a x 2c block tilted by ``phi`` between two vertical walls, touching both (two type-B contacts).
-
-    Its top-left corner is on the left wall, its bottom-right corner on the right wall. The line
-    between the contact points makes ``atan(0.27)`` with the walls' normals: the block can wedge
-    (self-lock) for ``mu`` above about 0.27.
-    """
-    xr = a * math.cos(phi) + c * math.sin(phi)
-    return contact_state(make_problem({
-        "mu": mu, "mobile": {"vertices": [[-a, -c], [a, -c], [a, c], [-a, c]]},
-        "fixed": [{"vertices": [[-5, -5], [-xr, -5], [-xr, 5], [-5, 5]]},
-                  {"vertices": [[xr, -5], [5, -5], [5, 5], [xr, 5]]}],
-        "start": {"x": 0, "y": 0, "phi": phi}, "goal": {"x": 0, "y": -1, "phi": phi},
-        "contacts": [{"type": "B", "mobile_vertex": 3, "fixed": 0, "fixed_edge": 1},
-                     {"type": "B", "mobile_vertex": 1, "fixed": 1, "fixed_edge": 3}]}))
 
 
-def lever_state(mu: float) -> ContactState:
-    """A triangle touching a table with a vertex far from its reference point (``r = (-3, 3)``, ``rho = 1``).
-
-    ``n' = (0, 1, 3)``, ``v_f = (1, 0, 3)``: ``n'.(n' - mu v_f) = 10 - 9 mu`` is negative for
-    ``mu > 10/9`` and zero at ``mu = 10/9`` (with ``B = I``).
-    """
-    return contact_state(make_problem({
-        "mu": mu, "rho": 1.0, "mobile": {"vertices": [[3, -3], [4, -2], [2, -2]]},
-        "fixed": [{"vertices": [[-10, -4], [10, -4], [10, -3], [-10, -3]]}],
-        "start": {"x": 0, "y": 0, "phi": 0}, "goal": {"x": 1, "y": 0, "phi": 0},
-        "contacts": [{"type": "B", "mobile_vertex": 0, "fixed": 0, "fixed_edge": 2}]}))
 
 
-def random_spd(rng: np.random.Generator) -> Array:
-    A = rng.normal(size=(3, 3))
-    return A @ A.T + rng.uniform(0.05, 1.0) * np.eye(3)
 
 
-def random_state(rng: np.random.Generator, K: int, mu_max: float = 1.2, spd: bool = True) -> ContactState:
-    """``K`` contacts with random normals, contact points and friction, and a random SPD damping."""
-    rho = float(rng.uniform(0.3, 1.5))
-    p = np.array(rng.normal(size=2))
-    cs = []
-    for _ in range(K):
-        a = float(rng.uniform(0, 2 * math.pi))
-        n = np.array([math.cos(a), math.sin(a)])
-        r = rng.normal(size=2) * rng.uniform(0.2, 2.0)
-        cs.append(ContactGeometry("B", n, a, 0.0, 0.0, p - r, r, 0.5, 1.0, rho, float(rng.uniform(0, mu_max))))
-    B = random_spd(rng) if spd else float(rng.uniform(0.2, 3.0)) * np.eye(3)
-    return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), float(rng.uniform(-1, 1))), rho)
 
 
-def polygon_state(rng: np.random.Generator, K: int) -> ContactState:
-    """``K`` basic contacts (types A and B) built by ``basic_contact`` from random convex polygons."""
-    def ngon(m: int, center: Array) -> Polygon:
-        ang = np.sort(rng.uniform(0, 2 * math.pi, size=m))
-        rad = rng.uniform(0.5, 1.5, size=m)
-        return Polygon(center + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1))
-
-    mobile = ngon(int(rng.integers(3, 7)), rng.normal(size=2) * 0.3)
-    pose = Pose(*(float(x) for x in rng.normal(size=3)))
-    rho = math.sqrt(float(np.mean(np.sum(mobile.vertices**2, axis=1))))
-    cs = []
-    for _ in range(K):
-        fixed = ngon(int(rng.integers(3, 6)), rng.normal(size=2) * 2)
-        kind = "A" if rng.random() < 0.5 else "B"
-        mi, fi = int(rng.integers(mobile.n)), int(rng.integers(fixed.n))
-        cs.append(basic_contact(mobile, fixed, kind, mi, fi, pose, rho, float(rng.uniform(0, 1.0))))
-    return ContactState(tuple(cs), random_spd(rng), pose, rho)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -23,7 +23,8 @@ from synth.forward.results import Prediction, Solution
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
-from tests.test_forward import box_state, lever_state, polygon_state, random_spd, random_state, wedge_state
+
+from .states import box_state, lever_state, polygon_state, random_spd, random_state, wedge_state
 
 Array = NDArray[np.float64]
 RTOL = 1e-9

@@ -9,7 +9,6 @@ lineality space, recession cone or tolerance logic of the library is shared. ``s
 
 from __future__ import annotations
 
-import itertools
 import math
 import warnings
 
@@ -21,41 +20,15 @@ from numpy.typing import NDArray
 
 from synth.forward.polytope import _polytope, polyhedron_ranges
 
-from .strategies import SETTINGS
+from ..strategies import SETTINGS
+from .states import boxed_ranges
 
 Array = NDArray[np.float64]
 
-#: Boxes of the brute-force reference: every minimal face of the integer polyhedra below meets the
-#: first (Cramer and Hadamard: |y_i| <= (4 sqrt(d))^d < 1e4 for d <= 4, entries in [-4, 4]); an
-#: unbounded end grows between the two.
-M_SMALL, M_LARGE = 1e4, 1e6
 
 
-def boxed_vertices(c0: Array, Cn: Array, M: float) -> Array:
-    """Every vertex of ``{y : c0 + Cn y >= 0, |y_i| <= M}``: the feasible solutions of all square subsystems."""
-    m, d = Cn.shape
-    A = np.vstack([Cn, np.eye(d), -np.eye(d)])
-    b = np.concatenate([c0, np.full(2 * d, M)])
-    rows = np.array(list(itertools.combinations(range(m + 2 * d), d)))
-    S = A[rows]
-    ok = np.abs(np.linalg.det(S)) > 1e-9 * np.prod(np.linalg.norm(S, axis=2), axis=1)
-    Y = np.linalg.solve(S[ok], -b[rows[ok]][:, :, None])[:, :, 0]
-    feas = np.all(b + Y @ A.T >= -1e-9 * np.maximum(1.0, np.max(np.abs(Y), axis=1))[:, None], axis=1)
-    return Y[feas]
 
 
-def boxed_ranges(c0: Array, Cn: Array, obj0: Array, objd: Array) -> tuple[Array, Array] | None:
-    """Ranges of ``obj0 + objd y`` over ``{c0 + Cn y >= 0}``: boxed optima, ``+-inf`` when they grow with the box."""
-    vs, vl = boxed_vertices(c0, Cn, M_SMALL), boxed_vertices(c0, Cn, M_LARGE)
-    if vs.shape[0] == 0:
-        assert vl.shape[0] == 0, "the small box misses a non-empty polyhedron"
-        return None
-    lo, hi = obj0.copy(), obj0.copy()
-    for j in range(obj0.shape[0]):
-        fs, fl = vs @ objd[j], vl @ objd[j]
-        hi[j] = math.inf if fl.max() > fs.max() + 1.0 else obj0[j] + fs.max()
-        lo[j] = -math.inf if fl.min() < fs.min() - 1.0 else obj0[j] + fs.min()
-    return lo, hi
 
 
 def linprog_ranges(c0: Array, Cn: Array, obj0: Array, objd: Array) -> tuple[Array, Array] | None | str:

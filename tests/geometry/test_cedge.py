@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from synth import IllPosedError, Problem, c_edge_section, c_edge_tangent, contact_geometry
 from synth.model.problem import ContactSpec
 
-from .strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, outward, rot, scenarios, solve_xy, unit
+from ..strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, outward, rot, scenarios, solve_xy, unit
 
 PAIRS = [("A", "A"), ("A", "B"), ("B", "B")]
 TABLE = [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]

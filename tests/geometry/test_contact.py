@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from synth import ContactSpec, Problem, contact_geometry, make_problem
 
-from .strategies import (
+from ..strategies import (
     SETTINGS,
     Scenario,
     cross2,

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from synth import Pose, detect_contacts
 from synth.model.polygon import Polygon
 
-from .strategies import SETTINGS, rot, scenarios
+from ..strategies import SETTINGS, rot, scenarios
 
 TABLE = Polygon(np.array([[-3.0, -1.0], [3.0, -1.0], [3.0, 0.0], [-3.0, 0.0]]))
 
@@ -82,7 +82,7 @@ def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):
     from synth.model.overlap import point_depth
     from synth.model.polygon import place
 
-    from .strategies import move
+    from ..strategies import move
 
     p = sc.problem
     for pose in (p.start, Pose(p.start.x + dx, p.start.y + dy, p.start.phi + dphi)):

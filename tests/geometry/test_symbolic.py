@@ -21,7 +21,7 @@ from synth.geometry.symbolic import (
 )
 from synth.model.problem import ContactSpec, Problem
 
-from .strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, rot, scenarios, solve_xy, unit
+from ..strategies import SETTINGS, Scenario, box_problem, cross2, exact_gap, rot, scenarios, solve_xy, unit
 
 OFFSET = st.tuples(*[st.floats(-0.3, 0.3)] * 3).map(np.array)
 PAIRS = [("A", "A"), ("A", "B"), ("B", "B")]

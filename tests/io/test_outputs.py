@@ -15,7 +15,7 @@ import pytest
 
 from synth.io.outputs import MANIFEST, OutputDir, OutputError, atomic_path, atomic_write, check_out_dir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BOX = ROOT / "problems" / "box-on-table.toml"
 CHAMFER = ROOT / "problems" / "peg-at-chamfer.toml"
 TIPPING = ROOT / "problems" / "box-tipping-over-table-edge.toml"

@@ -19,7 +19,7 @@ import pytest
 from synth import Pose, Problem, contact_geometries, detect_contacts, load_problem
 from synth.model.overlap import penetration
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "problems").glob("*.toml"))
 IDS = [f.stem for f in FILES]
 NO_HEADER = {"box-on-table"}  # the package's first example, written before the header-comment convention

@@ -13,7 +13,7 @@ from synth import Polygon, contact_geometry
 from synth.model.overlap import penetration
 from synth.model.simple import polygon_defects
 
-from .strategies import SETTINGS, Scenario, convex_vertices, move, rot, scenarios
+from ..strategies import SETTINGS, Scenario, convex_vertices, move, rot, scenarios
 
 
 @st.composite

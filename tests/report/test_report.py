@@ -28,7 +28,7 @@ from synth.certify.margins import margins_from_state
 from synth.geometry.state import contact_state
 from synth.report.run import build_report
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TIPPING = ROOT / "problems" / "box-tipping-over-table-edge.toml"
 CHAMFER = ROOT / "problems" / "peg-at-chamfer.toml"
 BAD = ROOT / "tests" / "bad_problems" / "mu-negative.toml"

@@ -17,7 +17,7 @@ from PIL import Image
 
 from synth.report.run import build_report
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
 PROBLEMS = [ROOT / "problems" / "corner-on-table-tilted.toml", ROOT / "tests" / "bad_problems" / "mu-negative.toml"]
 
