@@ -22,13 +22,20 @@ def damping_defect(B: Array) -> str | None:
     B = np.asarray(B, dtype=float)
     if B.shape != (3, 3) or not np.all(np.isfinite(B)):
         return "is not a finite 3x3 array"
-    if not np.allclose(B, B.T, rtol=0, atol=1e-12 * float(np.max(np.abs(B)))):
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B.tolist()  # plain floats: a few us, it runs per state
+    big = max(abs(b00), abs(b01), abs(b02), abs(b10), abs(b11), abs(b12), abs(b20), abs(b21), abs(b22))
+    if max(abs(b01 - b10), abs(b02 - b20), abs(b12 - b21)) > 1e-12 * big:
         return "is not symmetric"
-    try:
-        np.linalg.cholesky(B)
-    except np.linalg.LinAlgError:
-        return f"is not positive definite (eigenvalues {np.round(np.linalg.eigvalsh(B), 6).tolist()})"
-    return None
+    # Cholesky of the symmetric part, in floats: positive definite iff every pivot is positive
+    d0 = b00
+    if d0 > 0:
+        l10, l20 = b01 / d0, b02 / d0
+        d1 = b11 - l10 * b01
+        if d1 > 0:
+            d2 = b22 - l20 * b02 - (b12 - l10 * b02) ** 2 / d1
+            if d2 > 0:
+                return None
+    return f"is not positive definite (eigenvalues {np.round(np.linalg.eigvalsh(B), 6).tolist()})"
 
 
 def is_spd(B: Array) -> bool:
