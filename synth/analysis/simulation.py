@@ -56,6 +56,9 @@ class Step:
     lam_t: tuple[float, ...]
     ambiguous: bool
     penetration: float
+    #: The fraction of the uncertainty set the step's robust command was synthesized for (1: the whole set; 0: the
+    #: nominal QP, :mod:`synth.commands.degrade`); None when the command is not a robust QP.
+    set_scale: float | None = None
 
 
 @dataclass
@@ -110,7 +113,16 @@ class SimulationResult:
                 "max_penetration": self.max_penetration,
                 "max_penetration_relative": self.max_penetration / self.size,
                 "ambiguous_steps": self.ambiguous_steps,
+                **self.set_scale_summary(),
                 "modes": [{"step": i, "contacts": list(c), "modes": list(m)} for i, c, m in self.mode_history()]}
+
+    def set_scale_summary(self) -> dict[str, Any]:
+        """How much of the uncertainty set the robust commands covered: ``robust_steps`` (steps with a robust QP
+        command), ``steps_below_full_set`` (of those, the ones that covered less than the whole set) and
+        ``min_set_scale`` (None without robust steps)."""
+        scales = [s.set_scale for s in self.steps if s.set_scale is not None]
+        return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
+                "min_set_scale": min(scales) if scales else None}
 
     def write_csv(self, path: str | Path) -> None:
         """Trajectory as CSV: one row per step."""
@@ -234,6 +246,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     """
     _check_arguments(problem, method, v_c, dt, max_steps, goal_tol, ambiguity, start, plant, uncertainty)
     if method == "qp":
+        from synth.commands.degrade import degraded_command
         from synth.commands.qp.tracking import synthesize_from_state
     model = problem
     world = problem if plant is None else plant
@@ -257,6 +270,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     t = 0.0
     max_pen = 0.0
     n_amb = 0
+    last_scale: float | None = None  # the previous step's fraction of the set (a hint for the next)
     reason, message = "step-limit", f"stopped after {max_steps} steps"
     pose = Pose.from_generalized(p, problem.rho)  # as the loop computes it, so that ``placed`` is at that pose
     placed = place(world.mobile, world.fixed, pose.x, pose.y, pose.phi)  # at the pose of the current step
@@ -291,6 +305,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                 dstate = ContactState.with_inverse(tuple(contact_geometry(model, c, pose) for c in desired),
                                                    problem.damping, pose, problem.rho, W_damp)
             pred = None
+            step_scale = None
             try:
                 if method == "constant":
                     assert v_c is not None
@@ -300,13 +315,20 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
                     c = closed_form_from_state(dstate, p2, cmd.speed, cmd.push, cmd.beta, tol=goal_tol * 1e-3,
                                                predict=False)
                     u, dmodes = c.v_c, c.desired_modes
-                else:
+                elif uncertainty is None:
                     # the QP's own forward check (two contacts) is the prediction when it saw the plant's state
                     c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
-                                              uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,
-                                              predict=dstate is state)
+                                              solver=solver, tol=goal_tol * 1e-3, predict=dstate is state)
                     u, dmodes = c.v_c, c.desired_modes
                     pred = c.predicted
+                else:
+                    # robust: the largest fraction of the set that can be met here, down to the nominal QP
+                    c = degraded_command(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
+                                         uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,
+                                         predict=dstate is state, hint=last_scale)
+                    u, dmodes = c.v_c, c.desired_modes
+                    pred = c.predicted
+                    last_scale = step_scale = c.details["set_scale"]
             except (IllPosedError, InfeasibleError, SolverError) as exc:
                 reason, message = "ill-posed", f"no command at step {i}: {exc}"
                 break
@@ -330,7 +352,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             h = min(dt, err / max(speed_o, 1e-300))
             labels = tuple(names_of.get(k) or names_of.setdefault(k, c.label()) for k, c in keyed)
             steps.append(Step(t, pose, u, v_o, labels, tuple(sol.modes), tuple(np.asarray(sol.lam_n).tolist()),
-                              tuple(np.asarray(sol.lam_t).tolist()), amb, pen_here))
+                              tuple(np.asarray(sol.lam_t).tolist()), amb, pen_here, step_scale))
             if speed_o <= 1e-9 * cmd.speed:
                 reason, message = "jammed", f"the object does not move at step {i} (modes {list(sol.modes)})"
                 break

@@ -89,6 +89,14 @@ def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[st
     return best if math.isfinite(best) else math.nan
 
 
+def _set_scales(sims: Sequence[SimulationResult]) -> dict[str, Any]:
+    """Per sample: robust control steps, how many covered less than the whole uncertainty set, and the smallest
+    fraction covered (nan without robust steps; :mod:`synth.commands.degrade`)."""
+    scales = [s.set_scale for sim in sims for s in sim.steps if s.set_scale is not None]
+    return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
+            "min_set_scale": min(scales) if scales else math.nan}
+
+
 def _fmt(x: Any) -> Any:
     if isinstance(x, (bool, np.bool_)):
         return int(x)
@@ -136,7 +144,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
                         "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
                         "final_error": math.nan if last is None else last.final_error,
                         "min_normal_force": _min_normal_force(sims, desired),
-                        "max_penetration": tr.max_penetration})
+                        "max_penetration": tr.max_penetration, **_set_scales(sims)})
         else:
             assert isinstance(ps.plant, Problem)
             sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
@@ -146,7 +154,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
                         "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
                         "control_steps": len(sim.steps), "final_error": sim.final_error,
                         "min_normal_force": _min_normal_force([sim], [{c.label() for c in src.contacts}]),
-                        "max_penetration": sim.max_penetration})
+                        "max_penetration": sim.max_penetration, **_set_scales([sim])})
         rows.append(row)
     return rows
 
@@ -167,7 +175,9 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "reasons": dict(sorted(Counter(str(r["reason"]) for r in rows).items())),
             "min_normal_force": q("min_normal_force", (0.0, 0.05, 0.5, 0.95, 1.0)),
             "final_error": q("final_error", (0.0, 0.05, 0.5, 0.95, 1.0)),
-            "control_steps": q("control_steps", (0.0, 0.05, 0.5, 0.95, 1.0))}
+            "control_steps": q("control_steps", (0.0, 0.05, 0.5, 0.95, 1.0)),
+            "samples_below_full_set": sum(1 for r in rows if int(r.get("steps_below_full_set", 0)) > 0),
+            "steps_below_full_set": sum(int(r.get("steps_below_full_set", 0)) for r in rows)}
 
 
 @dataclass

@@ -189,7 +189,9 @@ def test_c_edge_curvature_matches_traced_curve(pair: tuple[str, str], data: st.D
     pts = np.array([solve_xy(sc.problem, *sc.pair, sc.p[2] + k * h, sc.p) for k in (-2, -1, 0, 1, 2)])
     T, K = _curvature_of_samples(pts, h)
     t, k = c_edge_curvature(sc.problem, *sc.pair, sc.p, toward=T)
-    np.testing.assert_allclose(t, T, atol=1e-8)
+    # T is a fourth-order difference of Newton-traced points (h = 1e-3): its error is h^4 times the curve's fifth
+    # derivative, up to about 1e-8 on strongly curved C-edges
+    np.testing.assert_allclose(t, T, atol=5e-8)
     scale = 1.0 + float(np.linalg.norm(k))
     np.testing.assert_allclose(k, K, atol=1e-6 * scale)
     assert abs(float(k @ t)) < 1e-10 * scale

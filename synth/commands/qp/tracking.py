@@ -380,10 +380,19 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
     extra_G = np.zeros((0, 3))
     extra_h = np.zeros(0)
-    if use_margin:
+    if use_margin or robust:
+        # the push budget |B^-1 g_nominal| <= push: a robust command may shift the forces, not grow them without
+        # bound to cover a large set (which would run the nominal plant far faster than v_t)
         Gnom, _ = reaction_columns(su.states[0], su.modes)
         W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
         extra_G, extra_h = _push_budget(W, Gnom, push)
+        if robust:
+            # and the command itself: |v_c - v_t| <= push (the closed form's |v_f| = push), so that covering a large
+            # set cannot buy the margins with a command, and a motion at the nominal plant, far beyond v_t
+            cG = np.zeros((_SPHERE.shape[0], extra_G.shape[1]))
+            cG[:, :3] = _SPHERE
+            extra_G = np.vstack([extra_G, cG])
+            extra_h = np.concatenate([extra_h, push + _SPHERE @ su.v_t])
     check = use_margin and (check_outcome or require_unique)
     bad: list[tuple[Scenario, list[list[str]]]] = []
     x: Array | None = None
