@@ -518,7 +518,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     func: Callable[[argparse.Namespace], int] = args.func
+    from synth.analysis.threads import pin_threads
     from synth.errors import SynthError
+
+    pin_threads()  # one BLAS / OpenMP thread here and in the workers (synth.analysis.threads)
 
     try:
         return func(args)

@@ -24,15 +24,15 @@ from typing import Any, Literal
 import numpy as np
 
 from synth._types import Array
+from synth.analysis.depth import deepest_inside_floats
 from synth.checks import check_choice, check_count, check_instance, check_number, check_vector
-from synth.commands.closed_form import closed_form_from_state
+from synth.commands.controller import Controller
 from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError, SynthError
 from synth.forward import predict
 from synth.geometry.contact import contact_geometry, gap_and_normal
 from synth.geometry.detect import detect_contacts
 from synth.geometry.state import ContactState
 from synth.io.progress import Progress
-from synth.model.overlap import deepest_inside
 from synth.model.polygon import Placement, place
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem
 
@@ -153,10 +153,12 @@ def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None 
     """
     mob = problem.mobile
     pl = place(mob, problem.fixed, pose.x, pose.y, pose.phi) if placement is None else placement
-    # fixed vertices are tested in the mobile polygon's own frame, where its edge arrays are cached
-    worst = deepest_inside(mob.depth_arrays, pl.fixed_stacked)
+    # fixed vertices are tested in the mobile polygon's own frame, where its edges are cached (plain floats:
+    # synth.analysis.depth, the numbers of synth.model.overlap.deepest_inside)
+    worst = deepest_inside_floats(mob, pl.fixed_stacked.tolist())
+    world = pl.world.tolist()
     for f in problem.fixed:
-        worst = max(worst, deepest_inside(f.depth_arrays, pl.world))
+        worst = max(worst, deepest_inside_floats(f, world))
     return worst
 
 
@@ -207,7 +209,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
              max_steps: int | None = None, goal_tol: float | None = None, solver: str | None = None,
              ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None,
              plant: Problem | None = None, uncertainty: Uncertainty | None = None,
-             stop_on_contact: bool = False) -> SimulationResult:
+             stop_on_contact: bool = False, resynthesize: int = 1) -> SimulationResult:
     """Execute the compliant motion of ``problem`` from its start toward its goal.
 
     Parameters
@@ -243,11 +245,16 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     stop_on_contact : bool
         Stop (reason ``contact``) at the first control step where a contact other than the desired
         ones is detected, e.g. at the end of a free motion (``problem`` without contacts).
+    resynthesize : int
+        With ``uncertainty``: re-synthesize the robust QP every ``resynthesize`` steps and when the
+        contact situation changes, holding its correction in between (the hold policy of
+        :class:`synth.commands.controller.Controller`); 1 (default): at every step.
+
+    The commands come from one :class:`synth.commands.controller.Controller` per run (the
+    degradation hint of the robust QP carries from step to step).
     """
     _check_arguments(problem, method, v_c, dt, max_steps, goal_tol, ambiguity, start, plant, uncertainty)
-    if method == "qp":
-        from synth.commands.degrade import degraded_command
-        from synth.commands.qp.tracking import synthesize_from_state
+    check_count(resynthesize, "resynthesize", 1)
     model = problem
     world = problem if plant is None else plant
     size = problem.size
@@ -259,10 +266,19 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     dist0 = float(np.linalg.norm(p2 - p))
     max_steps = int(20 * dist0 / (cmd.speed * dt)) + 200 if max_steps is None else max_steps
     goal_tol = 1e-3 * size if goal_tol is None else goal_tol
+    # the one hot path of the commands: contact geometry of the desired contacts, command, forward check
+    ctl: Controller | None = None
+    no_controller: IllPosedError | None = None  # e.g. three desired contacts: reported at the first command
+    if method != "constant":
+        try:
+            ctl = Controller(problem, method, uncertainty is not None, solver, uncertainty=uncertainty,
+                             tol=goal_tol * 1e-3, resynthesize=resynthesize)
+        except IllPosedError as exc:
+            no_controller = exc
     p2t = p2.tolist()
     desired = list(problem.contacts)
     names_of: dict[tuple[str, int, int, int], str] = {}  # contact key -> its name in Step.contacts
-    W_damp: Array = np.asarray(np.linalg.inv(problem.damping), dtype=float)  # B^-1, shared by every step
+    W_damp: Array = ctl.W if ctl is not None else np.asarray(np.linalg.inv(problem.damping), dtype=float)  # B^-1
     desired_keys = {c.key() for c in desired}
     mu_of = {c.key(): c.mu for c in world.contacts}  # the true friction of each listed contact
     tol = problem.tol
@@ -270,7 +286,6 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     t = 0.0
     max_pen = 0.0
     n_amb = 0
-    last_scale: float | None = None  # the previous step's fraction of the set (a hint for the next)
     reason, message = "step-limit", f"stopped after {max_steps} steps"
     pose = Pose.from_generalized(p, problem.rho)  # as the loop computes it, so that ``placed`` is at that pose
     placed = place(world.mobile, world.fixed, pose.x, pose.y, pose.phi)  # at the pose of the current step
@@ -299,36 +314,25 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             active = tuple(found)
             state = ContactState.with_inverse(tuple(contact_geometry(world, c, pose) for c in active),
                                               problem.damping, pose, problem.rho, W_damp)
-            if world is model and list(active) == desired:
+            if ctl is None or (world is model and active == problem.contacts):
                 dstate = state  # the model's desired contacts are the plant's active ones
             else:
-                dstate = ContactState.with_inverse(tuple(contact_geometry(model, c, pose) for c in desired),
-                                                   problem.damping, pose, problem.rho, W_damp)
+                dstate = ctl.state(pose)
             pred = None
             step_scale = None
             try:
-                if method == "constant":
+                if no_controller is not None:
+                    raise no_controller
+                if ctl is None:
                     assert v_c is not None
                     u = np.asarray(v_c, dtype=float)
                     dmodes: tuple[str, ...] = ()
-                elif method == "closed-form":
-                    c = closed_form_from_state(dstate, p2, cmd.speed, cmd.push, cmd.beta, tol=goal_tol * 1e-3,
-                                               predict=False)
-                    u, dmodes = c.v_c, c.desired_modes
-                elif uncertainty is None:
-                    # the QP's own forward check (two contacts) is the prediction when it saw the plant's state
-                    c = synthesize_from_state(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
-                                              solver=solver, tol=goal_tol * 1e-3, predict=dstate is state)
-                    u, dmodes = c.v_c, c.desired_modes
-                    pred = c.predicted
                 else:
-                    # robust: the largest fraction of the set that can be met here, down to the nominal QP
-                    c = degraded_command(dstate, p2, speed=cmd.speed, push=cmd.push, beta=cmd.beta,
-                                         uncertainty=uncertainty, solver=solver, tol=goal_tol * 1e-3,
-                                         predict=dstate is state, hint=last_scale)
+                    # the command's own forward check is the prediction when it saw the plant's state
+                    c = ctl.command_at(dstate, predict=dstate is state)
                     u, dmodes = c.v_c, c.desired_modes
                     pred = c.predicted
-                    last_scale = step_scale = c.details["set_scale"]
+                    step_scale = c.details.get("set_scale")
             except (IllPosedError, InfeasibleError, SolverError) as exc:
                 reason, message = "ill-posed", f"no command at step {i}: {exc}"
                 break

@@ -37,6 +37,7 @@ from synth.analysis.pool import Interrupted, process_pool
 from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
 from synth.analysis.simulation import SimulationResult, simulate_safely
 from synth.analysis.task import TaskResult, run_task
+from synth.analysis.threads import one_thread
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
 from synth.io.outputs import atomic_write
@@ -55,6 +56,10 @@ MAX_SAMPLES = 100_000
 #: C-face and settles near, not exactly at, the plant's nearest configuration.
 GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
+#: The robust QP's hold policy in a sweep (:class:`synth.commands.controller.Controller`): re-synthesized every this
+#: many control steps and whenever the contact situation changes, its correction held in between (docs/sweep.md,
+#: "Performance": the success rates of the policy against a new QP at every step).
+RESYNTHESIZE = int(os.environ.get("SYNTH_SWEEP_RESYNTHESIZE", "10"))
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 DASK_CONNECT_TIMEOUT = 5.0
 
@@ -109,6 +114,11 @@ def _fmt(x: Any) -> Any:
 
 def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     """Draw the plant of one sample and run every method in it: one row per method."""
+    with one_thread():  # one BLAS thread in every worker (local pool or Dask), synth.analysis.threads
+        return _run_sample(spec)
+
+
+def _run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     rng = np.random.default_rng(spec.seed)
     src = spec.source
     base = src.base if isinstance(src, Task) else src
@@ -134,6 +144,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
         if isinstance(src, Task):
             assert isinstance(ps.plant, Task)
             tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
+                                      resynthesize=RESYNTHESIZE,
                                       goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
             sims = [s.simulation for s in tr.steps if s.simulation is not None]
             desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
@@ -149,7 +160,7 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
             assert isinstance(ps.plant, Problem)
             sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
                                   goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
-                                  uncertainty=src.uncertainty if m == "qp" else None)
+                                  uncertainty=src.uncertainty if m == "qp" else None, resynthesize=RESYNTHESIZE)
             row.update({"success": int(sim.reached_goal), "reason": sim.reason,
                         "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
                         "control_steps": len(sim.steps), "final_error": sim.final_error,

@@ -148,7 +148,7 @@ def free_velocity(step: TaskStep, pose: Pose, rho: float) -> np.ndarray:
 def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = None, start: Pose | None = None,
              uncertainty: Uncertainty | None = None, robust: bool = True, dt: float | None = None,
              solver: str | None = None, goal_tol: float | None = None, goal_slack: list[float] | None = None,
-             ambiguity: str = "pessimistic") -> TaskResult:
+             ambiguity: str = "pessimistic", resynthesize: int = 1) -> TaskResult:
     """Execute the steps of ``task`` end to end with the simulator.
 
     Parameters
@@ -172,6 +172,9 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
     goal_slack : list of float, optional
         Per step, added to ``goal_tol`` (the unavoidable model-plant goal offset, see
         :func:`synth.analysis.plant.task_goal_offsets`).
+    resynthesize : int
+        The robust QP's hold policy (:class:`synth.commands.controller.Controller`), passed to
+        :func:`synth.simulate`; 1 (default): a new robust QP at every control step.
 
     Each step starts where the previous one ended. The contacts detected there (in the plant)
     must be exactly the step's declared contacts, else the step fails with reason
@@ -207,7 +210,8 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
             else:
                 sim = simulate(model, method, dt=dt, goal_tol=tol_k, solver=solver, plant=world, start=pose,
                                uncertainty=uncertainty if method == "qp" else None,
-                               stop_on_contact=step.until == "contact", ambiguity=ambiguity)
+                               stop_on_contact=step.until == "contact", ambiguity=ambiguity,
+                               resynthesize=resynthesize)
         except SynthError as exc:
             result.steps.append(StepResult(k, step.name, False, "ill-posed", str(exc), pose, pose, None, names))
             break
