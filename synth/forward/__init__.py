@@ -54,6 +54,7 @@ from typing import Any
 
 from synth.errors import InputError
 from synth.forward.fast import predict_fast
+from synth.forward.fast_many import predict_pruned
 from synth.forward.reference import ForwardModel, forward_model
 from synth.forward.results import MAX_CONTACTS, MODES, Prediction, Solution
 from synth.geometry.state import ContactState
@@ -112,8 +113,10 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
         problem scaled to ``|v_c| = 1`` and ``max(diag B) = 1``.
     method : {"auto", "reference"}, optional
         ``"auto"``: for ``K <= 2`` contacts, :func:`synth.forward.fast.predict_fast` (plain-float
-        enumeration for one command, no per-state preparation; the same result), which hands
-        degenerate and borderline cases to the reference; ``"reference"``: always the prepared
+        enumeration for one command, no per-state preparation; the same result), for three and
+        four :func:`synth.forward.fast_many.predict_pruned` (the reference's enumeration without
+        the assignments that cannot change the result), each handing degenerate and borderline
+        cases to the reference; ``"reference"``: always the prepared
         :class:`ForwardModel` (cached for the last state). Default :data:`DEFAULT_METHOD`
         (``"auto"``, or the environment variable ``SYNTH_FORWARD``).
 
@@ -139,8 +142,13 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
     """
     m = DEFAULT_METHOD if method is None else method
     if m == "auto":
-        if len(state.contacts) <= 2:
+        K = len(state.contacts)
+        if K <= 2:
             pred = predict_fast(state, v_c, tol=tol)
+            if pred is not None:
+                return pred
+        elif K <= 4:
+            pred = predict_pruned(state, v_c, tol=tol)
             if pred is not None:
                 return pred
     elif m != "reference":

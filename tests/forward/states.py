@@ -136,3 +136,29 @@ def boxed_vertices(c0: Array, Cn: Array, M: float) -> Array:
     Y = np.linalg.solve(S[ok], -b[rows[ok]][:, :, None])[:, :, 0]
     feas = np.all(b + Y @ A.T >= -1e-9 * np.maximum(1.0, np.max(np.abs(Y), axis=1))[:, None], axis=1)
     return Y[feas]
+
+
+def assert_same_prediction(got: Any, ref: Any, state: ContactState, v_c: Array, rtol: float = 1e-9) -> None:
+    """``got`` is ``ref``: the same status and the same solutions in the same order (modes and flags exactly; v_o,
+    speeds, forces, ranges to ``rtol`` of the command's and the forces' scales)."""
+
+    def close(a: Any, b: Any, scale: float) -> bool:
+        if a is None or b is None:
+            return a is None and b is None
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        with np.errstate(invalid="ignore"):
+            return a.shape == b.shape and bool(np.all((a == b) | (np.abs(a - b) <= rtol * scale)))
+
+    assert got.status == ref.status, (got.status, ref.status)
+    assert len(got.solutions) == len(ref.solutions)
+    sv = float(np.linalg.norm(v_c))
+    beta = float(np.max(np.diag(np.asarray(state.damping))))
+    for a, b in zip(got.solutions, ref.solutions, strict=True):
+        assert a.modes == b.modes and a.indeterminate == b.indeterminate, (a.modes, b.modes)
+        for name in ("v_o", "normal_speed", "sliding_speed", "v_o_range"):
+            assert close(getattr(a, name), getattr(b, name), sv), name
+        finite = [x for x in (b.lam_n_range, b.lam_t_range) if x is not None]
+        sf = max([beta * sv, float(np.max(np.abs(b.lam_n))), float(np.max(np.abs(b.lam_t)))]
+                 + [float(np.max(np.abs(np.where(np.isfinite(r), r, 0.0)))) for r in finite])
+        for name in ("lam_n", "lam_t", "reaction", "lam_n_range", "lam_t_range"):
+            assert close(getattr(a, name), getattr(b, name), sf), name
