@@ -7,7 +7,8 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 - geometry: :func:`contact_geometry`, :func:`contact_geometries`, :func:`c_edge_tangent`,
   :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.geometry.symbolic`);
 - the referee: :func:`contact_state`, :func:`predict`;
-- commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`;
+- commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`, and :class:`Controller` (the
+  command at a measured pose, at servo rate);
 - execution: :func:`simulate`.
 """
 
@@ -19,6 +20,7 @@ if TYPE_CHECKING:
     from synth.analysis.simulation import SimulationResult, simulate
     from synth.certify.margins import Margins, margins
     from synth.commands.closed_form import closed_form_command
+    from synth.commands.controller import Controller
     from synth.commands.result import Command, SolverInfo
     from synth.commands.synthesize import synthesize
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
@@ -41,6 +43,7 @@ _LAZY = {
     "ContactGeometry": "geometry.contact",
     "ContactSpec": "model.problem",
     "ContactState": "geometry.state",
+    "Controller": "commands.controller",
     "IllPosedError": "errors",
     "InfeasibleError": "errors",
     "InputError": "errors",
@@ -95,6 +98,7 @@ __all__ = [
     "ContactGeometry",
     "ContactSpec",
     "ContactState",
+    "Controller",
     "IllPosedError",
     "InfeasibleError",
     "InputError",

@@ -162,7 +162,7 @@ def test_degenerate_states_go_to_the_reference() -> None:
 
 
 def test_predict_uses_the_pruned_model_for_three_and_four_contacts(monkeypatch: pytest.MonkeyPatch) -> None:
-    """predict (method auto) decides three- and four-contact states without the reference model when it can."""
+    """The default predict decides three- and four-contact states without the reference model when it can."""
     rng = np.random.default_rng(5)
     calls = []
 
