@@ -11,10 +11,11 @@ problem's unit; angles in radians.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -262,18 +263,37 @@ def basic_contact(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int,
 
 def _basic_contact(mobile: Polygon, fixed: Polygon, kind: str, mobile_index: int,
                    fixed_index: int, pose: Pose, rho: float, mu: float) -> ContactGeometry:
-    """:func:`basic_contact` without the argument checks."""
+    """:func:`basic_contact` without the argument checks (the control-rate path: the instance's fields are filled
+    as the frozen dataclass's ``__init__`` fills them, without its per-field ``object.__setattr__``)."""
     x, y, phi = pose.x, pose.y, pose.phi
     nx, ny, D, cx, cy, ax, ay, bx, by = KINDS[kind].floats(mobile, fixed, mobile_index, fixed_index, x, y, phi)
     dx, dy = bx - ax, by - ay
     L2 = dx * dx + dy * dy
     s = ((cx - ax) * dx + (cy - ay) * dy) / L2
     rx, ry = x - cx, y - cy
-    g = ContactGeometry(kind, np.array((nx, ny)), math.atan2(ny, nx), D, nx * x + ny * y - D, np.array((cx, cy)),
-                        np.array((rx, ry)), s, math.sqrt(L2), rho, mu)
-    g.__dict__["scalars"] = ContactScalars(nx, ny, rx, ry, cx, cy, float(rho), float(mu), nx * ry - ny * rx,
-                                           nx * rx + ny * ry)
+    rho, mu = float(rho), float(mu)
+    fields: dict[str, Any] = {
+              "type": kind, "n": np.array((nx, ny)), "psi": math.atan2(ny, nx), "D": D, "gap": nx * x + ny * y - D,
+              "c": np.array((cx, cy)), "r": np.array((rx, ry)), "edge_param": s, "edge_length": math.sqrt(L2),
+              "rho": rho, "mu": mu,
+              "scalars": ContactScalars(nx, ny, rx, ry, cx, cy, rho, mu, nx * ry - ny * rx, nx * rx + ny * ry)}
+    if _DIRECT:
+        g = _new(ContactGeometry)
+        _setattr(g, "__dict__", fields)
+        return g
+    del fields["scalars"]
+    g = ContactGeometry(**fields)
+    g.__dict__["scalars"] = ContactScalars(nx, ny, rx, ry, cx, cy, rho, mu, nx * ry - ny * rx, nx * rx + ny * ry)
     return g
+
+
+_new = object.__new__
+_setattr = object.__setattr__
+#: Whether :class:`ContactGeometry` is a plain frozen dataclass with exactly the fields ``_basic_contact`` fills (then
+#: it fills the instance's ``__dict__`` directly).
+_DIRECT = (tuple(f.name for f in dataclasses.fields(ContactGeometry)) == (
+    "type", "n", "psi", "D", "gap", "c", "r", "edge_param", "edge_length", "rho", "mu")
+    and not hasattr(ContactGeometry, "__slots__") and not hasattr(ContactGeometry, "__post_init__"))
 
 
 def contact_geometry(problem: Problem, spec: ContactSpec, pose: Pose | None = None) -> ContactGeometry:

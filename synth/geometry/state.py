@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -37,6 +38,10 @@ class ContactState:
     def with_inverse(cls, contacts: tuple[ContactGeometry, ...], damping: Array, pose: Pose, rho: float,
                      W: Array) -> ContactState:
         """A state whose ``B^-1`` is already known (``W``, e.g. computed once per simulation)."""
+        if cls is ContactState and _DIRECT:  # the fields as __init__ sets them, without its object.__setattr__
+            out = _new(cls)
+            _setattr(out, "__dict__", {"contacts": contacts, "damping": damping, "pose": pose, "rho": rho, "W": W})
+            return out
         out = cls(contacts, damping, pose, rho)
         out.__dict__["W"] = W
         return out
@@ -79,6 +84,12 @@ class ContactState:
     def mu(self) -> Array:
         """Friction coefficients, shape ``(k,)``."""
         return np.array([g.mu for g in self.contacts], dtype=float)
+
+
+_new = object.__new__
+_setattr = object.__setattr__
+_DIRECT = (tuple(f.name for f in dataclasses.fields(ContactState)) == ("contacts", "damping", "pose", "rho")
+           and not hasattr(ContactState, "__slots__") and not hasattr(ContactState, "__post_init__"))
 
 
 def contact_state(problem: Problem, pose: Pose | None = None,
