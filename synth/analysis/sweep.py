@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from synth.analysis.paired import paired_counts
 from synth.analysis.plant import default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
 from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
@@ -91,10 +92,10 @@ def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[st
 
 def _set_scales(sims: Sequence[SimulationResult]) -> dict[str, Any]:
     """Per sample: robust control steps, how many covered less than the whole uncertainty set, and the smallest
-    fraction covered (nan without robust steps; :mod:`synth.commands.degrade`)."""
+    fraction covered (None without robust steps; :mod:`synth.commands.degrade`)."""
     scales = [s.set_scale for sim in sims for s in sim.steps if s.set_scale is not None]
     return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
-            "min_set_scale": min(scales) if scales else math.nan}
+            "min_set_scale": min(scales) if scales else None}
 
 
 def _fmt(x: Any) -> Any:
@@ -233,13 +234,20 @@ class SweepResult:
         for m in self.methods:
             out["methods"][m] = {"overall": _stats(self.by_method(m)),
                                  "by_scale": {repr(s): _stats(self.by_method(m, s)) for s in self.scales}}
-        if len(self.methods) >= 2:
-            a, b = self.methods[:2]
-            sa = {r["sample"]: int(r["success"]) for r in self.by_method(a)}
-            sb = {r["sample"]: int(r["success"]) for r in self.by_method(b)}
-            pairs = Counter((sa[i], sb[i]) for i in sa)
-            out["paired"] = {"methods": [a, b], "both": pairs[(1, 1)], f"only {a}": pairs[(1, 0)],
-                             f"only {b}": pairs[(0, 1)], "neither": pairs[(0, 0)]}
+        pairs = [self.paired(a, b) for i, a in enumerate(self.methods) for b in self.methods[i + 1:]]
+        if pairs:
+            out["paired"] = pairs[0]  # the first two methods (the default: closed form against the robust QP)
+            out["pairs"] = pairs
+        return out
+
+    def paired(self, a: str, b: str) -> dict[str, Any]:
+        """The paired outcomes of methods ``a`` and ``b`` (:func:`synth.analysis.paired.paired_counts`): overall, with
+        the exact McNemar p-value, and ``by_scale``."""
+        def outcomes(m: str, scale: float | None = None) -> dict[int, int]:
+            return {int(r["sample"]): int(r["success"]) for r in self.by_method(m, scale)}
+
+        out = paired_counts(outcomes(a), outcomes(b), (a, b))
+        out["by_scale"] = {repr(s): paired_counts(outcomes(a, s), outcomes(b, s), (a, b)) for s in self.scales}
         return out
 
     def columns(self) -> list[str]:

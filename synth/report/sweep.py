@@ -85,10 +85,23 @@ def summary_text(summary: dict[str, Any]) -> str:
             reasons = ", ".join(f"{k} {v}" for k, v in st["reasons"].items())
             lines.append(f"  {m:<12} {name:>6} {st['n']:>5} {st['successes']:>8} {st['rate']:>7.3f}  "
                          f"[{lo:.3f}, {hi:.3f}]   {reasons}")
-    if "paired" in summary:
-        p = summary["paired"]
-        lines.append("  paired: " + ", ".join(f"{k} {v}" for k, v in p.items() if k != "methods"))
+    for p in summary.get("pairs", []):
+        lines += paired_lines(p)
     return "\n".join(lines)
+
+
+def paired_lines(p: dict[str, Any]) -> list[str]:
+    """The paired table of two methods (same plants) with the exact McNemar p-value, overall and per scale."""
+    a, b = p["methods"]
+    out = [f"  paired, {a} vs {b} (same plants; exact McNemar p on the discordant samples):",
+           f"  {'scale':>8} {'n':>5} {'both':>6} {'only ' + a:>{len(a) + 6}} {'only ' + b:>{len(b) + 6}} "
+           f"{'neither':>8} {'McNemar p':>10}"]
+    for name, t in [*p.get("by_scale", {}).items(), ("all", p)]:
+        if not t["n"]:
+            continue
+        out.append(f"  {name:>8} {t['n']:>5} {t['both']:>6} {t['only ' + a]:>{len(a) + 6}} "
+                   f"{t['only ' + b]:>{len(b) + 6}} {t['neither']:>8} {t['mcnemar_p']:>10.3g}")
+    return out
 
 
 def write_sweep(res: SweepResult, out: str | Path | OutputDir) -> dict[str, str]:

@@ -83,8 +83,12 @@ def test_summary_rates_and_intervals(box):
     assert cf["by_scale"]["1.0"]["successes"] == 3 and cf["by_scale"]["2.0"]["successes"] == 0
     assert qp["by_scale"]["2.0"]["rate"] == 0.8 and qp["overall"]["reasons"] == {"goal": 9, "ill-posed": 1}
     assert cf["overall"]["min_normal_force"]["min"] == 0.0 and cf["overall"]["min_normal_force"]["max"] == 0.9
-    assert s["paired"] == {"methods": ["closed-form", "qp"], "both": 3, "only closed-form": 0, "only qp": 6,
-                           "neither": 1}
+    p = s["paired"]
+    assert {k: p[k] for k in ("methods", "n", "both", "only closed-form", "only qp", "neither")} == {
+        "methods": ["closed-form", "qp"], "n": 10, "both": 3, "only closed-form": 0, "only qp": 6, "neither": 1}
+    assert p["mcnemar_p"] == pytest.approx(2 / 2**6, rel=1e-12)  # six discordant samples, all one way
+    assert s["pairs"] == [p] and set(p["by_scale"]) == {"1.0", "2.0"}
+    assert sum(t["only qp"] for t in p["by_scale"].values()) == 6
 
 
 def test_same_seed_gives_identical_results_in_a_process_pool(box, ref, tmp_path):
