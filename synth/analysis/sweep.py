@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from synth.analysis.paired import paired_counts
-from synth.analysis.plant import default_start_error, draw_plant
+from synth.analysis.plant import PlantSample, default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
 from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
 from synth.analysis.simulation import SimulationResult, simulate_safely
@@ -94,8 +94,16 @@ def _set_scales(sims: Sequence[SimulationResult]) -> dict[str, Any]:
     """Per sample: robust control steps, how many covered less than the whole uncertainty set, and the smallest
     fraction covered (None without robust steps; :mod:`synth.commands.degrade`)."""
     scales = [s.set_scale for sim in sims for s in sim.steps if s.set_scale is not None]
+    hist = [0] * len(SET_SCALE_BINS)
+    for x in scales:
+        hist[0 if x <= 0.0 else 5 if x >= 1.0 else 1 + min(3, int(4.0 * x - 1e-12))] += 1
     return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
-            "min_set_scale": min(scales) if scales else None}
+            "min_set_scale": min(scales) if scales else None, "set_scale_hist": ";".join(map(str, hist))}
+
+
+#: Bins of the per-step fraction of the uncertainty set covered (``set_scale_hist``: counts of steps, ';'-joined):
+#: the nominal QP, (0, 1/4], (1/4, 1/2], (1/2, 3/4], (3/4, 1), the whole set.
+SET_SCALE_BINS = ("0 (nominal QP)", "(0, 0.25]", "(0.25, 0.5]", "(0.5, 0.75]", "(0.75, 1)", "1 (whole set)")
 
 
 def _fmt(x: Any) -> Any:
@@ -131,33 +139,43 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
                  "goal_offset": max(ps.goal_offsets)})
     rows = []
     for m in spec.methods:
-        row = dict(row0, method=m)
-        if isinstance(src, Task):
-            assert isinstance(ps.plant, Task)
-            tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
-                                      goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
-            sims = [s.simulation for s in tr.steps if s.simulation is not None]
-            desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
-            last = sims[-1] if sims else None
-            failed = tr.failed_step
-            row.update({"success": int(tr.success), "reason": tr.reason,
-                        "message": "" if failed is None else failed.message,
-                        "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
-                        "final_error": math.nan if last is None else last.final_error,
-                        "min_normal_force": _min_normal_force(sims, desired),
-                        "max_penetration": tr.max_penetration, **_set_scales(sims)})
-        else:
-            assert isinstance(ps.plant, Problem)
-            sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
-                                  goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
-                                  uncertainty=src.uncertainty if m == "qp" else None)
-            row.update({"success": int(sim.reached_goal), "reason": sim.reason,
-                        "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
-                        "control_steps": len(sim.steps), "final_error": sim.final_error,
-                        "min_normal_force": _min_normal_force([sim], [{c.label() for c in src.contacts}]),
-                        "max_penetration": sim.max_penetration, **_set_scales([sim])})
-        rows.append(row)
+        update, _ = _run_method(spec, ps, m)
+        rows.append(dict(row0, method=m, **update))
     return rows
+
+
+def _run_method(spec: SampleSpec, ps: PlantSample, m: str) -> tuple[dict[str, Any], SimulationResult | TaskResult]:
+    """Run method ``m`` in the sample's plant: the row's outcome fields, and the run itself."""
+    src = spec.source
+    if isinstance(src, Task):
+        assert isinstance(ps.plant, Task)
+        tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
+                                  goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
+        sims = [s.simulation for s in tr.steps if s.simulation is not None]
+        desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
+        last = sims[-1] if sims else None
+        failed = tr.failed_step
+        return {"success": int(tr.success), "reason": tr.reason, "message": "" if failed is None else failed.message,
+                "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
+                "final_error": math.nan if last is None else last.final_error,
+                "min_normal_force": _min_normal_force(sims, desired), "max_penetration": tr.max_penetration,
+                **_set_scales(sims)}, tr
+    assert isinstance(ps.plant, Problem)
+    sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
+                          goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
+                          uncertainty=src.uncertainty if m == "qp" else None)
+    return {"success": int(sim.reached_goal), "reason": sim.reason,
+            "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
+            "control_steps": len(sim.steps), "final_error": sim.final_error,
+            "min_normal_force": _min_normal_force([sim], [{c.label() for c in src.contacts}]),
+            "max_penetration": sim.max_penetration, **_set_scales([sim])}, sim
+
+
+def replay(spec: SampleSpec, method: str) -> tuple[PlantSample, SimulationResult | TaskResult]:
+    """Run one sample's method again, exactly as the sweep did (same seed, same plant), keeping the whole run (to
+    draw it); raises RuntimeError when the sample's plant is invalid."""
+    ps = draw_plant(spec.source, np.random.default_rng(spec.seed), scale=spec.scale, start_error=spec.start_error)
+    return ps, _run_method(spec, ps, method)[1]
 
 
 def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -199,6 +217,8 @@ class SweepResult:
     meta: dict[str, Any] = field(default_factory=dict)
     #: Samples taken from the records of an earlier run (``resume=True``) rather than run now.
     resumed: int = 0
+    #: The control period of the runs [s] (None: the simulator's default).
+    dt: float | None = None
 
     @property
     def samples_done(self) -> int:
@@ -406,7 +426,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
             log.close()
     rows = [r for i in sorted(results) for r in results[i]]
     res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, tuple(methods), {"executor": where},
-                      resumed)
+                      resumed, dt)
     if interrupted:
         raise Interrupted(res, len(results), samples)
     return res

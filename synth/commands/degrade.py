@@ -11,7 +11,9 @@ returns the robust QP (:func:`synth.commands.qp.tracking.synthesize_from_state`)
    or :data:`HINT_STEP` more when it still holds (bisection below it when it does not);
 3. else the nominal QP (``s = 0``);
 
-and only raises when not even the nominal QP exists (the contact cannot be maintained). ``details["set_scale"]``
+and only raises when not even the nominal QP exists (the contact cannot be maintained). A solver failure at some
+fraction (an active set that cycles on a degenerate scenario set) counts as "cannot be met" there and is kept in
+``details["solver_failures"]``. ``details["set_scale"]``
 is ``s``: the fraction of the set whose vertices the command was synthesized and checked for. It is the QP's
 vertex certification, not the sampled certified scale of :func:`synth.certify.margins.margins_from_state`.
 """
@@ -21,7 +23,7 @@ from __future__ import annotations
 from synth._types import Array
 from synth.commands.qp.tracking import synthesize_from_state
 from synth.commands.result import Command
-from synth.errors import InfeasibleError
+from synth.errors import InfeasibleError, SolverError
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
 
@@ -31,8 +33,10 @@ SCALE_RESOLUTION = 1.0 / 32
 HINT_STEP = 1.0 / 8
 
 
-def _degraded(cmd: Command, s: float) -> Command:
+def _degraded(cmd: Command, s: float, failures: list[str]) -> Command:
     cmd.details["degraded"] = f"the robust QP covers {s:.3g} of the uncertainty set here (the whole set cannot be met)"
+    if failures:
+        cmd.details["solver_failures"] = list(failures)
     return cmd
 
 
@@ -68,6 +72,7 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
         When not even the nominal QP has a command.
     """
     mu0 = float(state.contacts[0].mu)
+    failures: list[str] = []
 
     def attempt(s: float) -> Command | None:
         u = None if s <= 0.0 else (uncertainty if s >= 1.0 else uncertainty.scaled(s, mu0))
@@ -75,6 +80,9 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
             cmd = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=u, solver=solver,
                                         tol=tol, predict=predict)
         except InfeasibleError:
+            return None
+        except SolverError as exc:  # a numerical failure at this fraction: reported, and a smaller one is tried
+            failures.append(f"{s:.3g} of the set: {exc}")
             return None
         cmd.details["set_scale"] = max(0.0, min(1.0, s))
         return cmd
@@ -89,7 +97,7 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
         if c is not None:
             up = min(1.0 - SCALE_RESOLUTION, hint + HINT_STEP)
             c_up = attempt(up) if up > hint else None
-            return _degraded(c_up, up) if c_up is not None else _degraded(c, hint)
+            return _degraded(c_up, up, failures) if c_up is not None else _degraded(c, hint, failures)
         bad = hint
     while bad - good > SCALE_RESOLUTION:
         mid = 0.5 * (good + bad)
@@ -99,9 +107,11 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
         else:
             bad = mid
     if good_cmd is not None:
-        return _degraded(good_cmd, good)
+        return _degraded(good_cmd, good, failures)
     nominal = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=None, solver=solver,
                                     tol=tol, predict=predict)
     nominal.details["set_scale"] = 0.0
     nominal.details["degraded"] = "no fraction of the uncertainty set can be met here: the nominal QP"
+    if failures:
+        nominal.details["solver_failures"] = list(failures)
     return nominal

@@ -386,9 +386,11 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
         Gnom, _ = reaction_columns(su.states[0], su.modes)
         W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
         extra_G, extra_h = _push_budget(W, Gnom, push)
-        if robust:
+        if robust and K == 1:
             # and the command itself: |v_c - v_t| <= push (the closed form's |v_f| = push), so that covering a large
-            # set cannot buy the margins with a command, and a motion at the nominal plant, far beyond v_t
+            # set cannot buy the margins with a command, and a motion at the nominal plant, far beyond v_t (two
+            # contacts already hold the nominal motion at v_t while they maximize the margin; a second 400-row
+            # budget there makes the active set degenerate)
             cG = np.zeros((_SPHERE.shape[0], extra_G.shape[1]))
             cG[:, :3] = _SPHERE
             extra_G = np.vstack([extra_G, cG])
