@@ -124,3 +124,17 @@ def test_task_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "synth", "task", str(BAD / "no-steps.toml")], capture_output=True,
                          text=True)
     assert bad.returncode == 1 and "steps: is missing (required)" in bad.stderr
+
+
+TASK_FILES = sorted((ROOT / "tasks").glob("*.toml"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", TASK_FILES, ids=[p.stem for p in TASK_FILES])
+def test_every_task_file_succeeds_at_its_nominal_plant(path):
+    """Every file of tasks/ loads, and both the closed form and the robust QP complete every step at the nominal
+    plant (the hard part of the new tasks is their uncertainty, not their geometry)."""
+    task = load_task(path)
+    for method in ("closed-form", "qp"):
+        res = run_task(task, method)
+        assert res.success, (method, res.reason, res.failed_step.message if res.failed_step else "")
