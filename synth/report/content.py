@@ -422,11 +422,16 @@ def _trade(p: ProblemReport) -> str:
     if not (q.ok and mm.ok and q.margins and mm.margins):
         return ""
     sq, sm = q.margins["certified_scale"] or 0.0, mm.margins["certified_scale"] or 0.0
-    if sm <= sq * (1 + 1e-3) + 1e-12:
+    if sm <= sq * 1.05 + 1e-12:  # the sampled scales differ by a few percent between equally good commands
         return ""
-    return (f"The tracking QP trades margin for tracking: it certifies {num(sq, '.3g')} of the uncertainty set, "
-            f"the max-margin command {num(sm, '.3g')}, within the same push budget, by moving "
-            f"{num(mm.deviation, '.3g')} off the desired motion v_t (the QP: {num(q.deviation, '.3g')}).")
+    speed = float(p.command.get("speed", 1.0)) if p.command else 1.0
+    if mm.deviation > q.deviation + 1e-3 * speed:
+        return (f"The tracking QP trades margin for tracking: it certifies {num(sq, '.3g')} of the uncertainty set, "
+                f"the max-margin command {num(sm, '.3g')} within the same push budget, by moving "
+                f"{num(mm.deviation, '.3g')} off the desired motion v_t (the QP: {num(q.deviation, '.3g')}).")
+    return (f"The max-margin command certifies {num(sm, '.3g')} of the uncertainty set, the tracking QP "
+            f"{num(sq, '.3g')}, at the same tracking of v_t (within {num(1e-3 * speed, '.1g')}): a different split "
+            "of the contact forces within the push budget, not a trade against tracking.")
 
 
 def _sim_blocks(p: ProblemReport) -> list[Block]:
