@@ -19,13 +19,16 @@ with its round-off.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from synth._types import Array
+from synth._types import Array, Vec3
 from synth.commands.result import PRESS_TOL, Command
 from synth.errors import IllPosedError
 from synth.geometry import vec3
-from synth.geometry.desired import desired_velocity_floats, mode_of_slip
+from synth.geometry.contact import ContactGeometry
+from synth.geometry.desired import STICK_REL_TOL, desired_velocity_floats, mode_of_slip
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import ContactSpec, Pose, Problem
 
@@ -62,39 +65,10 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
     v_t = desired_velocity_floats(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
-    senses = []
-    edges = []
-    modes = []
-    ties = []
-    vtn = vec3.norm(v_t)
-    for k, geo in enumerate(contacts):
-        g = geo.scalars
-        npr, vf = g.n_prime, g.v_f
-        mode = mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf))
-        modes.append(mode)
-        nn = vec3.norm(npr)
-        if paper_literal:
-            # the printed rule: e_minus if v_t . t_p > 0 (t_p a positive multiple of n' x t_r), else e_plus
-            sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
-        else:
-            # v_t lies in the tangent plane, where v_f . v_t = (v_f . t_p)(v_t . t_p) with v_f . t_p > 0: the
-            # rule of Prop. 6 is the sign of the sliding speed, and its tie (a pure rotation about the contact
-            # point, v_t . t_p = 0 up to round-off) is a sticking contact, given Prop. 6's "otherwise": e_plus
-            sense = -1 if mode == "slide+" else +1
-        if mode == "stick":
-            ties.append(k)
-        base = vec3.scale(1.0 / nn, npr) if paper_literal else npr
-        e = vec3.axpy(sense * g.mu, vf, base)
-        e = vec3.scale(1.0 / vec3.norm(e), e)
-        ne = vec3.dot(npr, e)
-        if ne <= PRESS_TOL * nn:
-            name = _EDGE_NAMES[sense]
-            raise IllPosedError(
-                f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
-                "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
-                "for this lever arm)")
-        senses.append(sense)
-        edges.append(e)
+    if paper_literal:
+        senses, edges, modes, ties = _edges_literal(contacts, v_t)
+    else:
+        senses, edges, modes, ties = _edges(contacts, v_t)
     if len(contacts) == 1:
         v_f = vec3.scale(-push, edges[0])
     else:
@@ -114,6 +88,80 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     return Command(method, v_c, vecs[1], vecs[2], tuple(modes), predicted,
                    details={"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push, "speed": speed,
                             "tie": bool(ties), "ties": ties})
+
+
+def _edges_literal(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str],
+                                                                               list[int]]:
+    """Per contact: the sense, the cone edge ``e`` (the printed rule and cone from ``n_hat``), the desired mode; and
+    the tied contacts."""
+    senses = []
+    edges = []
+    modes = []
+    ties = []
+    vtn = vec3.norm(v_t)
+    for k, geo in enumerate(contacts):
+        g = geo.scalars
+        npr, vf = g.n_prime, g.v_f
+        mode = mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf))
+        modes.append(mode)
+        nn = vec3.norm(npr)
+        # the printed rule: e_minus if v_t . t_p > 0 (t_p a positive multiple of n' x t_r), else e_plus
+        sense = -1 if vec3.dot(v_t, vec3.cross(npr, g.t_r)) > 0 else +1
+        if mode == "stick":
+            ties.append(k)
+        base = vec3.scale(1.0 / nn, npr)
+        e = vec3.axpy(sense * g.mu, vf, base)
+        e = vec3.scale(1.0 / vec3.norm(e), e)
+        ne = vec3.dot(npr, e)
+        if ne <= PRESS_TOL * nn:
+            name = _EDGE_NAMES[sense]
+            raise IllPosedError(
+                f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
+                "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
+                "for this lever arm)")
+        senses.append(sense)
+        edges.append(e)
+    return senses, edges, modes, ties
+
+
+def _edges(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str], list[int]]:
+    """Per contact: the sense of Prop. 6 (the sign of the sliding speed ``v_f . v_t``, a tie to ``e_plus``), the cone
+    edge ``e = unit(n' + sense mu v_f)``, the desired mode; and the tied contacts. The loop of
+    :func:`_edges_literal` without its paper-literal branches, on plain floats inlined (the control-rate path)."""
+    t0, t1, t2 = v_t
+    vtn = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    senses, edges, modes, ties = [], [], [], []
+    for k, geo in enumerate(contacts):
+        g = geo.scalars
+        nx, ny, mu, rho = g.nx, g.ny, g.mu, g.rho
+        n2, f2 = g.nq / rho, g.vq / rho  # n' = (nx, ny, n2), v_f = (ny, -nx, f2)
+        slip = ny * t0 - nx * t1 + f2 * t2
+        # v_t lies in the tangent plane, where v_f . v_t = (v_f . t_p)(v_t . t_p) with v_f . t_p > 0: the rule of
+        # Prop. 6 is the sign of the sliding speed, and its tie (a pure rotation about the contact point,
+        # v_t . t_p = 0 up to round-off) is a sticking contact, given Prop. 6's "otherwise": e_plus
+        if abs(slip) <= STICK_REL_TOL * vtn * math.sqrt(nx * nx + ny * ny + f2 * f2):
+            mode, sense = "stick", 1
+            ties.append(k)
+        elif slip > 0:
+            mode, sense = "slide+", -1
+        else:
+            mode, sense = "slide-", 1
+        modes.append(mode)
+        sm = sense * mu
+        e0, e1, e2 = nx + sm * ny, ny - sm * nx, n2 + sm * f2
+        ie = 1.0 / math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        e = (e0 * ie, e1 * ie, e2 * ie)
+        nn = math.sqrt(nx * nx + ny * ny + n2 * n2)
+        ne = nx * e[0] + ny * e[1] + n2 * e[2]
+        if ne <= PRESS_TOL * nn:
+            name = _EDGE_NAMES[sense]
+            raise IllPosedError(
+                f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
+                "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
+                "for this lever arm)")
+        senses.append(sense)
+        edges.append(e)
+    return senses, edges, modes, ties
 
 
 _EDGE_NAMES = {-1: "e_minus", 1: "e_plus"}
