@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 from collections.abc import Iterator
 
 #: The environment variables read by OpenBLAS, MKL, BLIS and OpenMP when they load.
@@ -23,6 +24,7 @@ def pin_threads() -> None:
     """Limit BLAS and OpenMP to one thread in this process (and its future children); idempotent.
 
     A variable the user set (e.g. ``OPENBLAS_NUM_THREADS=2``) is kept, and so are the libraries' limits then.
+    Before numpy is imported (the CLI pins first) the variables suffice and threadpoolctl is not imported.
     """
     if _pinned[0]:
         return
@@ -32,6 +34,8 @@ def pin_threads() -> None:
         os.environ.setdefault(v, "1")
     if chosen:
         return  # the user chose the threads of the libraries already loaded
+    if "numpy" not in sys.modules:
+        return  # no BLAS is loaded yet (synth's come with numpy): the variables set above limit them when they load
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
