@@ -43,12 +43,15 @@ pin_threads()
 
 from synth import Controller, load_problem, make_problem
 from synth.analysis.simulation import simulate
+from synth.certify.scenarios import Scenario, perturb_state
 from synth.commands.qp.backends import solve_qp
 from synth.commands.qp.batch import ContactArrays, synthesize_many
+from synth.commands.qp.build import build_command_qp, force_targets
 from synth.commands.qp.nominal import build_nominal_qp_floats
 from synth.commands.qp.tracking import _desired, _units
 from synth.forward import predict
 from synth.geometry.contact import ContactGeometry
+from synth.geometry.desired import desired_modes, desired_velocity
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import Pose
 
@@ -193,8 +196,24 @@ def main() -> None:  # noqa: C901
     row(f"robust QP, 2 contacts x {c.details['scenarios']} scenarios, unique outcome checked", "from pose", t,
         "<= 300 us", t.med <= 300.0, f"set scale {c.details['set_scale']:g}")
 
-    # --- the forward model --------------------------------------------------------------------------------------
+    # --- the QP over 2 contacts x 4 scenarios, built and solved on fresh states ------------------------------------
     s2 = contact_state(two)
+    c2 = two.command
+    v_t = desired_velocity(s2.contacts, two.p1, two.p2, c2.speed)
+    modes = desired_modes(s2.contacts, v_t)
+    scen = [Scenario(0.15, (0.005, -0.005), (0.001, 0.0)), Scenario(0.4, (-0.005, 0.005), (0.0, -0.001)),
+            Scenario(0.3, (0.005, 0.005), (-0.001, 0.001))]
+    tg = force_targets(s2, modes, c2.push, c2.beta)
+
+    def qp4(st: ContactState) -> object:
+        st = fresh(st)  # no cached per-state data (a copy of a few us, in the timing)
+        sts = [st] + [perturb_state(st, sc) for sc in scen]
+        return solve_qp(build_command_qp(sts, modes, v_t, tg, push=c2.push, f_min=0.2 * tg))
+
+    row("QP, 2 contacts x 4 scenarios: perturbed states, build, solve, KKT check", "fresh state",
+        timeit(lambda: qp4(s2), n // 2))
+
+    # --- the forward model --------------------------------------------------------------------------------------
     rng = np.random.default_rng(7)
     for k, lim in ((2, 30.0), (3, 300.0), (4, 1000.0)):
         cases = [("peg in hole" if k == 2 else "box in a channel", [s2] if k == 2 else [channel_state(k)])]
