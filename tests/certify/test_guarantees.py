@@ -117,6 +117,19 @@ def test_two_contacts_with_anisotropic_b_are_not_refused_when_a_unique_command_e
     assert guaranteed(predict(st, cmd.v_c), cmd.desired_modes)
 
 
+def test_two_contacts_whose_qp_command_could_separate_one_get_a_unique_force_split():
+    """Found by CI: the two-contact QP's command could also separate or stick one contact, and the margin QP's jam
+    cuts cannot exclude that; a split v_c = v_t - B^-1 (l_1 d_1 + l_2 d_2) with a unique outcome exists (the
+    forward model confirms it), and synthesize returns one, with v_o = v_t."""
+    pr = load_problem(ROOT / "tests" / "data" / "two-type-a-separating-alternative.toml")
+    st = contact_state(pr)
+    cmd = synthesize(pr)
+    assert cmd.desired_modes == ("slide-", "slide-")
+    pred = predict(st, cmd.v_c)
+    assert guaranteed(pred, cmd.desired_modes), [s.modes for s in pred.solutions]
+    np.testing.assert_allclose(pred.solutions[0].v_o, cmd.v_t, atol=1e-9)
+
+
 def _spd(draw):
     L = np.array([[draw(st_floats(0.3, 2.0)), 0, 0], [draw(st_floats(-1, 1)), draw(st_floats(0.3, 2.0)), 0],
                   [draw(st_floats(-1, 1)), draw(st_floats(-1, 1)), draw(st_floats(0.3, 2.0))]])

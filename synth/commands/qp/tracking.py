@@ -29,6 +29,7 @@ from synth.commands.qp.build import (
     reaction_columns,
 )
 from synth.commands.qp.nominal import build_nominal_qp_floats, nominal_parts
+from synth.commands.qp.split import unique_force_split
 from synth.commands.result import Command, SolverInfo
 from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
@@ -301,19 +302,42 @@ def _solve(su: _Setup, extra_G: Array, extra_h: Array, solver: str | None,
     return (None if x2 is None else x2[:-1]), info, tau * lam_ref
 
 
+def _budget_rows(state: ContactState, su: _Setup, push: float, robust: bool, use_margin: bool) -> tuple[Array, Array]:
+    """The rows ``G x <= h`` that bound what a robust or margin-maximizing command may spend: the push budget
+    ``|B^-1 g_nominal| <= push`` (a robust command may shift the forces, not grow them without bound to cover a
+    large set, which would run the nominal plant far faster than ``v_t``), and for one contact under uncertainty
+    the command itself, ``|v_c - v_t| <= push`` (the closed form's ``|v_f| = push``). Two contacts already hold
+    the nominal motion at ``v_t`` while they maximize the margin (a second budget there makes the active set
+    degenerate). Empty for the plain nominal QP."""
+    if not (use_margin or robust):
+        return np.zeros((0, 3)), np.zeros(0)
+    Gnom, _ = reaction_columns(su.states[0], su.modes)
+    W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
+    extra_G, extra_h = _push_budget(W, Gnom, push)
+    if robust and len(state.contacts) == 1:
+        cG = np.zeros((_SPHERE.shape[0], extra_G.shape[1]))
+        cG[:, :3] = _SPHERE
+        extra_G = np.vstack([extra_G, cG])
+        extra_h = np.concatenate([extra_h, push + _SPHERE @ su.v_t])
+    return extra_G, extra_h
+
+
 def feasible_fraction(state: ContactState, p2: Array, uncertainty: Uncertainty, *, speed: float, push: float,
                       beta: tuple[float, ...] = (1.0, 1.0), solver: str | None = None, force_weight: float = 0.1,
                       force_margin: float = 0.2, slide_margin: float = 0.2, tol: float = 1e-12,
                       iterations: int = 20) -> float:
     """Largest ``s`` in ``[0, 1]`` for which the scenario constraints over ``uncertainty.scaled(s)`` can be met
-    (bisection on the QP's feasibility)."""
+    (bisection on the feasibility of the robust QP :func:`synthesize_from_state` poses, its budgets included)."""
     mu_nom = float(state.contacts[0].mu)
     lo, hi = 0.0, 1.0
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         su = _setup(state, p2, speed, push, beta, uncertainty.scaled(mid, mu_nom), force_weight, force_margin,
                     slide_margin, tol)
-        x, _ = solve_qp(su.qp, solver)
+        robust = len(su.scenarios) > 1
+        use_margin = robust and len(state.contacts) == 2
+        extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin)
+        x, _, _ = _solve(su, extra_G, extra_h, solver, use_margin)
         if x is None:
             hi = mid
         else:
@@ -369,8 +393,14 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
                                             force_margin=force_margin, slide_margin=slide_margin, tol=tol,
                                             require_unique=True)
         except InfeasibleError as exc:
-            cmd.details["ambiguous"] = str(exc)
-            return _without_prediction(cmd)
+            v_split = unique_force_split(state, cmd.v_t, cmd.desired_modes, push)
+            if v_split is None:
+                cmd.details["ambiguous"] = str(exc)
+                return _without_prediction(cmd)
+            details = {"force_split": "the nominal command's outcome was ambiguous and the margin QP could not "
+                                      "exclude the alternative: the least push split of the two reactions whose "
+                                      "outcome is unique (synth.commands.qp.split)", "margin_qp": str(exc)}
+            return Command("qp", v_split, cmd.v_t, v_split - cmd.v_t, cmd.desired_modes, None, cmd.solver, details)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
     robust = not nominal
@@ -378,23 +408,7 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
     su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
     details: dict[str, Any] = {"scenarios": len(su.scenarios), "targets": su.targets.tolist(),
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
-    extra_G = np.zeros((0, 3))
-    extra_h = np.zeros(0)
-    if use_margin or robust:
-        # the push budget |B^-1 g_nominal| <= push: a robust command may shift the forces, not grow them without
-        # bound to cover a large set (which would run the nominal plant far faster than v_t)
-        Gnom, _ = reaction_columns(su.states[0], su.modes)
-        W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
-        extra_G, extra_h = _push_budget(W, Gnom, push)
-        if robust and K == 1:
-            # and the command itself: |v_c - v_t| <= push (the closed form's |v_f| = push), so that covering a large
-            # set cannot buy the margins with a command, and a motion at the nominal plant, far beyond v_t (two
-            # contacts already hold the nominal motion at v_t while they maximize the margin; a second 400-row
-            # budget there makes the active set degenerate)
-            cG = np.zeros((_SPHERE.shape[0], extra_G.shape[1]))
-            cG[:, :3] = _SPHERE
-            extra_G = np.vstack([extra_G, cG])
-            extra_h = np.concatenate([extra_h, push + _SPHERE @ su.v_t])
+    extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin)
     check = use_margin and (check_outcome or require_unique)
     bad: list[tuple[Scenario, list[list[str]]]] = []
     x: Array | None = None
