@@ -397,10 +397,12 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
             if v_split is None:
                 cmd.details["ambiguous"] = str(exc)
                 return _without_prediction(cmd)
-            details = {"force_split": "the nominal command's outcome was ambiguous and the margin QP could not "
-                                      "exclude the alternative: the least push split of the two reactions whose "
-                                      "outcome is unique (synth.commands.qp.split)", "margin_qp": str(exc)}
-            return Command("qp", v_split, cmd.v_t, v_split - cmd.v_t, cmd.desired_modes, None, cmd.solver, details)
+            why_split = ("the nominal command's outcome was ambiguous and the margin QP could not exclude the "
+                         "alternative: the least push split of the two reactions whose outcome is unique "
+                         "(synth.commands.qp.split)")
+            split_details: dict[str, Any] = {"force_split": why_split, "margin_qp": str(exc)}
+            return Command("qp", v_split, cmd.v_t, v_split - cmd.v_t, cmd.desired_modes, None, cmd.solver,
+                           split_details)
         better.details["auto_margin"] = "the nominal command's outcome was ambiguous (it could also jam)"
         return better
     robust = not nominal
