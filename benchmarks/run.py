@@ -179,6 +179,9 @@ def main() -> None:  # noqa: C901
         base[k] = t.med
         lim = 15.0 if k == 1 else 20.0
         row(f"closed form, {k} contact{'s' * (k > 1)}", "from pose", t, f"<= {lim:g} us", t.med <= lim)
+        tp = timeit(Cycle(lambda p, c=cf: c.command(p), poses), n)
+        row(f"closed form, {k} contact{'s' * (k > 1)}, with the forward check (predict=True)", "from pose", tp,
+            note="what a loop that checks every command pays")
     for k, pr, poses in ((1, one, P1), (2, two, P2)):
         qp = Controller(pr, "qp", robust=False)
         c = qp.command(pr.start, predict=False)

@@ -24,7 +24,7 @@ from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
 
-from .states import box_state, lever_state, polygon_state, random_spd, random_state, wedge_state
+from .states import assert_same_prediction, box_state, lever_state, polygon_state, random_spd, random_state, wedge_state
 
 Array = NDArray[np.float64]
 RTOL = 1e-9
@@ -236,7 +236,8 @@ def degenerate_cases() -> Iterator[tuple[str, ContactState, Any]]:
 @pytest.mark.parametrize(("name", "state", "v_c"), list(degenerate_cases()), ids=lambda x: x if isinstance(x, str)
                          else None)
 def test_degenerate_cases_fall_back_to_the_reference(name: str, state: ContactState, v_c: Any) -> None:
-    """Degenerate or invalid cases are handed to the reference, and predict gives exactly its result."""
+    """Degenerate or invalid cases are handed to the reference, and predict gives exactly its result (three or more
+    contacts: the pruned model's, the reference's to rounding)."""
     assert predict_fast(state, v_c) is None
     assert fallback_reason(state, v_c) is not None
     try:
@@ -244,6 +245,9 @@ def test_degenerate_cases_fall_back_to_the_reference(name: str, state: ContactSt
     except InputError as exc:
         with pytest.raises(InputError, match=str(exc)[:30].replace("(", r"\(").replace("[", r"\[")):
             predict(state, v_c)
+        return
+    if len(state.contacts) > 2:  # predict's path for K = 3, 4 is the pruned model (test_forward_pruned.py)
+        assert_same_prediction(predict(state, v_c), ref, state, np.asarray(v_c, dtype=float))
         return
     assert predict(state, v_c).to_dict() == ref.to_dict()
 
