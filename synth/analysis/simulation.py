@@ -271,7 +271,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     no_controller: IllPosedError | None = None  # e.g. three desired contacts: reported at the first command
     if method != "constant":
         try:
-            ctl = Controller(problem, method, uncertainty is not None, solver, uncertainty=uncertainty,
+            robust = method == "qp" and uncertainty is not None  # the closed form ignores an uncertainty set
+            ctl = Controller(problem, method, robust, solver, uncertainty=uncertainty if robust else None,
                              tol=goal_tol * 1e-3, resynthesize=resynthesize)
         except IllPosedError as exc:
             no_controller = exc

@@ -106,3 +106,13 @@ def test_simulate_cli_exit_code_tells_goal():
     bad = subprocess.run([sys.executable, "-m", "synth", "simulate", str(f), "--velocity", "1,x"],
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "VX,VY,VQ" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_closed_form_simulation_ignores_an_uncertainty_set() -> None:
+    """`simulate(..., "closed-form", uncertainty=...)` (the CLI passes the file's set) runs the plain closed form."""
+    pr = load_problem(ROOT / "problems" / "peg-at-chamfer.toml")
+    assert pr.uncertainty is not None
+    with_set = simulate(pr, "closed-form", uncertainty=pr.uncertainty)
+    plain = simulate(pr, "closed-form")
+    assert with_set.reason == plain.reason == "goal"
+    assert [s.pose for s in with_set.steps] == [s.pose for s in plain.steps]
