@@ -8,7 +8,7 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
   :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.geometry.symbolic`);
 - the referee: :func:`contact_state`, :func:`predict`;
 - commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`;
-- execution: :func:`simulate`.
+- execution: :func:`simulate`; on a physics engine (MuJoCo, Drake; optional extras): :func:`crosscheck`.
 """
 
 from typing import TYPE_CHECKING, Any
@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from synth.commands.closed_form import closed_form_command
     from synth.commands.qp.tracking import synthesize
     from synth.commands.result import Command, SolverInfo
+    from synth.engines.crosscheck import crosscheck
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
     from synth.forward import Prediction, Solution, predict
     from synth.geometry.cedge import CEdgeSection, c_edge_section, c_edge_tangent
@@ -60,6 +61,7 @@ _LAZY = {
     "contact_geometries": "geometry.contact",
     "contact_geometry": "geometry.contact",
     "contact_state": "geometry.state",
+    "crosscheck": "engines.crosscheck",
     "detect_contacts": "geometry.detect",
     "load_problem": "io.problem_file",
     "make_problem": "io.problem_file",
@@ -116,6 +118,7 @@ __all__ = [
     "contact_geometries",
     "contact_geometry",
     "contact_state",
+    "crosscheck",
     "detect_contacts",
     "load_problem",
     "make_problem",

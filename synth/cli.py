@@ -414,7 +414,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         res = sweep(source, args.samples, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                     scales=args.scales, start_error=args.start_error, methods=tuple(args.methods.split(",")),
-                    dt=args.dt, progress=True, records=records, resume=args.resume)
+                    dt=args.dt, progress=True, records=records, resume=args.resume, plant=args.plant)
     except Interrupted as exc:
         stopped = exc
         res = exc.result
@@ -428,6 +428,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2, default=float))
     else:
         print(summary_text(summary))
+        if args.plant != "rigid":
+            from synth.engines.sweep import side_by_side
+
+            print(side_by_side(summary, args.plant))
         print(f"  wall time {res.meta['wall_time_s']:.1f} s")
         if out is not None:
             print("  wrote " + ", ".join(summary["files"].values()))
@@ -587,6 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--methods", type=_methods_arg, default="closed-form,qp",
                    help="comma-separated: closed-form, qp (each once)")
     s.add_argument("--dt", type=_dt_arg, default=None, help="control period [s] (default: the simulator's)")
+    s.add_argument("--plant", choices=["rigid", "mujoco", "drake"], default="rigid",
+                   help="also run every sample in this engine, beside synth's rigid model (docs/engines.md)")
     s.add_argument("--out", default=None, metavar="DIR", help="write samples.jsonl (records, as samples finish), "
                    "samples.csv, summary.json and plots here")
     s.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR (same FILE "
@@ -605,6 +611,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, metavar="DIR", help="write the trajectory CSV and a picture here")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_task)
+
+    from synth.engines.cli import add_crosscheck_parser
+
+    add_crosscheck_parser(sub)
     return p
 
 

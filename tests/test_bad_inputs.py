@@ -246,6 +246,13 @@ BAD_CALLS: list[tuple[str, Callable[[], Any], str]] = [
     ("simulate-uncertainty-dict", lambda: simulate(box(), "qp", uncertainty={"mu": [0.2, 0.4]}),
      r"uncertainty must be an Uncertainty"),
     ("simulate-not-a-problem", lambda: simulate("box.toml"), r"problem must be a Problem"),
+    ("crosscheck-not-a-problem", lambda: synth.crosscheck("box.toml"), r"problem must be a Problem"),
+    ("crosscheck-method-bogus", lambda: synth.crosscheck(box(), "bogus"), r"method = 'bogus'; valid: 'closed-form'"),
+    ("crosscheck-mode-bogus", lambda: synth.crosscheck(box(), mode="both"), r"mode = 'both'; valid: 'open', 'closed'"),
+    ("crosscheck-engine-bogus", lambda: synth.crosscheck(box(), engine="bullet"),
+     r"engine = 'bullet'; valid: 'mujoco', 'drake'"),
+    ("crosscheck-uncertainty-dict", lambda: synth.crosscheck(box(), "qp", uncertainty={"mu": [0.2, 0.4]}),
+     r"uncertainty must be an Uncertainty"),
     # outside synth.__all__: the sweep and the tasks
     ("sweep-samples-0", lambda: _sweep(samples=0), r"samples = 0 is out of range: valid 1\.\.100000"),
     ("sweep-samples-1e12", lambda: _sweep(samples=10**12), r"samples = 1000000000000 is out of range"),

@@ -102,6 +102,7 @@ class SampleSpec:
     start_error: tuple[float, float, float]
     methods: tuple[str, ...]
     dt: float | None
+    plant: str = "rigid"
 
 
 def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[str]]) -> float:
@@ -173,6 +174,10 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
                         "min_normal_force": _min_normal_force([sim], [{_key(c) for c in src.contacts}]),
                         "max_penetration": sim.max_penetration})
         rows.append(row)
+    if spec.plant != "rigid":  # the same plant in an engine (synth.engines.sweep)
+        from synth.engines.sweep import engine_rows
+
+        rows += engine_rows(src, ps.plant, ps.goal_offsets, spec.methods, spec.plant, row0, spec.dt, GOAL_SLACK)
     return rows
 
 
@@ -309,7 +314,7 @@ class SweepResult:
 
 def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
                  start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS,
-                 dt: float | None = None) -> list[SampleSpec]:
+                 dt: float | None = None, plant: str = "rigid") -> list[SampleSpec]:
     """The samples of a sweep: sample ``i`` has the ``i``-th child seed of ``SeedSequence(seed)`` and
     scale ``scales[i % len(scales)]``."""
     base = source.base if isinstance(source, Task) else source
@@ -318,7 +323,7 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
         raise ValueError(f"start_error must be three numbers (dx, dy, dphi), got {se!r}")
     children = np.random.SeedSequence(seed).spawn(samples)
     sc = tuple(float(s) for s in scales)
-    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt)
+    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt, plant)
             for i in range(samples)]
 
 
@@ -344,13 +349,14 @@ def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int,
     return {"record": "header", "format": 1, "synth": __version__, "source": base.path,
             "source_sha256": source_digest(source), "kind": "task" if isinstance(source, Task) else "problem",
             "seed": int(seed), "samples": int(samples), "scales": [float(x) for x in scales],
-            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt}
+            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt,
+            "plant": s0.plant}
 
 
 #: Header fields that must agree for a sweep to be resumed, and how to name them in a message.
 RESUME_FIELDS = {"source_sha256": "file content (SHA-256)", "kind": "kind", "seed": "seed", "samples": "samples",
                  "scales": "scales", "start_error": "start error", "methods": "methods", "dt": "dt",
-                 "synth": "synth version"}
+                 "synth": "synth version", "plant": "plant"}
 
 
 def _plain(x: Any) -> Any:
@@ -462,7 +468,8 @@ class SampleRecords:
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
           scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
           start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
-          progress: bool = False, records: str | Path | None = None, resume: bool = False) -> SweepResult:
+          progress: bool = False, records: str | Path | None = None, resume: bool = False,
+          plant: str = "rigid") -> SweepResult:
     """Run a Monte Carlo sweep of ``source`` (a problem or a task).
 
     Parameters
@@ -493,6 +500,9 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
     resume : bool
         Continue from ``records`` (same parameters, else :class:`synth.errors.InputError`): only the
         samples not recorded there run, and the result is the one of an uninterrupted run.
+    plant : str
+        ``"rigid"`` (synth's model), or ``"mujoco"`` / ``"drake"``: every sample also runs each method in that
+        engine (rows of method ``"<method>@<engine>"``, :mod:`synth.engines.sweep`).
 
     Raises
     ------
@@ -524,7 +534,14 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         check_number(x, f"start_error[{k}]", 0.0)
     if resume and records is None:
         raise InputError("resume=True needs records (the file to resume from)")
-    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
+    methods_out = tuple(methods)
+    if plant != "rigid":
+        from synth.engines.sweep import check_plant, engine_method
+
+        check_plant(plant)
+        methods_out += tuple(engine_method(m, plant) for m in methods)
+    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt,
+                         plant=plant)
     scales_t = tuple(float(s) for s in scales)
     log: SampleRecords | None = None
     if records is not None:
@@ -561,7 +578,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         if log is not None:
             log.close()
     rows = [r for i in sorted(results) for r in results[i]]
-    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, tuple(methods), {"executor": where},
+    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, methods_out, {"executor": where},
                       resumed)
     if interrupted:
         raise Interrupted(res, len(results), samples)
