@@ -8,9 +8,10 @@ stepped in chunks short enough (at most half the goal tolerance travelled per ch
 with ``stop_on_contact``, at the impact of a new contact, as :func:`synth.simulate` does (it shortens its step
 to the impact); a lost contact is noticed at the next control instant, as in :func:`synth.simulate`.
 
-Contacts in a compliant engine sit at a small penetration (``docs/engines.md``), so they are detected with the
-tolerance ``max(10 tol, ENGINE_CONTACT_TOL * size)`` plus the current penetration depth, instead of the rigid
-simulator's ``10 tol``.
+Contacts in a compliant engine sit at a small penetration and chatter on the scale of the contact deformation
+(``docs/engines.md``), so detection has a hysteresis: a contact is *made* when its gap is within the rigid
+simulator's ``10 tol`` plus the current penetration depth, and a contact already made is *kept* while its gap is
+within ``max(10 tol, ENGINE_CONTACT_TOL * size)`` plus the penetration depth.
 
 Tasks (:func:`run_task`) run their steps one after the other in one engine model, without resetting it
 between steps (the body keeps its velocity), with the rules of :func:`synth.analysis.task.run_task`.
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -40,6 +42,8 @@ Array = NDArray[np.float64]
 
 #: Contact detection tolerance in an engine, as a fraction of size, on top of the current penetration depth.
 ENGINE_CONTACT_TOL = 1e-4
+#: A contact's identity, :meth:`synth.ContactSpec.key`: (type, mobile feature, fixed polygon, fixed feature).
+Key = tuple[str, int, int, int]
 #: A control period whose mean speed is below this fraction of the commanded speed counts as a jam.
 JAM_SPEED = 1e-3
 
@@ -73,6 +77,8 @@ class EngineRun:
         Simulated [s] and wall-clock [s] time.
     path : list of (t, x, y, phi)
         The pose at every control instant and at the end.
+    final_contacts : tuple of contact keys
+        The contacts made at the end (:meth:`synth.ContactSpec.key`; the next task step's held contacts).
     """
 
     reason: str
@@ -86,6 +92,7 @@ class EngineRun:
     sim_time: float
     wall_time: float
     path: list[tuple[float, float, float, float]] = field(default_factory=list)
+    final_contacts: tuple[Key, ...] = ()
 
     @property
     def reached_goal(self) -> bool:
@@ -121,22 +128,34 @@ def command_at(model: Problem, method: str, pose: Pose, uncertainty: Uncertainty
     return np.asarray(synth.synthesize(robust, pose=pose, predict=False).v_c, dtype=float)
 
 
-def detection_tol(world: Problem, penetration: float) -> float:
-    """The engine's contact tolerance: ``max(10 tol, ENGINE_CONTACT_TOL * size) + penetration`` [length]."""
-    return max(10 * world.tol, ENGINE_CONTACT_TOL * world.size) + penetration
+def detection_tol(world: Problem, penetration: float, held: bool = True) -> float:
+    """The engine's contact tolerance [length]: to keep a contact already made (``held``),
+    ``max(10 tol, ENGINE_CONTACT_TOL * size) + penetration``; to make a new one, ``10 tol + penetration``."""
+    return (max(10 * world.tol, ENGINE_CONTACT_TOL * world.size) if held else 10 * world.tol) + penetration
 
 
-def detect(world: Problem, pose: Pose, penetration: float | None = None) -> list[ContactSpec]:
-    """The contacts at ``pose`` in ``world``, with :func:`detection_tol` (``penetration``: the depth at ``pose``,
-    computed when not given)."""
+def detect(world: Problem, pose: Pose, held: Collection[Key] = (), penetration: float | None = None
+           ) -> list[ContactSpec]:
+    """The contacts at ``pose`` in ``world`` with the hysteresis of the module docstring: those in ``held`` (keys of
+    contacts made before) within the keeping tolerance, the others within the making one (``penetration``: the
+    depth at ``pose``, computed when not given)."""
     pen = penetration_depth(world, pose) if penetration is None else penetration
-    return synth.detect_contacts(world.mobile, world.fixed, pose, detection_tol(world, pen), world.mu, world.rho)
+    found = synth.detect_contacts(world.mobile, world.fixed, pose, detection_tol(world, pen), world.mu, world.rho)
+    make = detection_tol(world, pen, held=False)
+    out = []
+    for c in found:
+        if c.key() not in held:
+            g = synth.contact_geometry(world, c, pose)
+            if not (abs(g.gap) <= make and g.inside_edge(make)):
+                continue
+        out.append(c)
+    return out
 
 
 def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, world: Problem | None = None,
                 start: Pose | None = None, v_c: Array | None = None, goal_tol: float | None = None,
                 dt: float | None = None, max_steps: int | None = None, uncertainty: Uncertainty | None = None,
-                stop_on_contact: bool = False, reset: bool = True) -> EngineRun:
+                stop_on_contact: bool = False, reset: bool = True, held: Collection[Key] | None = None) -> EngineRun:
     """Run ``model``'s motion in ``plant`` under synth's closed-loop control (see the module docstring).
 
     Parameters
@@ -158,6 +177,8 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
         As in :func:`synth.simulate` (``dt`` the control period, default ``0.01 size / speed``).
     reset : bool
         Put the body at ``start`` at rest first (False: continue from the engine's current state).
+    held : collection of contact keys, optional
+        The contacts already made at the start (default: the model's contacts), for the detection's hysteresis.
     """
     t_wall = time.perf_counter()
     world = model if world is None else world
@@ -175,6 +196,7 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
     h = plant.timestep
     n_ctrl = max(1, int(round(dt / h)))
     desired = {c.key(): c for c in model.contacts}
+    made: set[Key] = set(desired if held is None else held)
     # |v_o| <= sqrt(cond B) |v_c| (the damping controller's power balance), twice that for transients
     ev_b = np.linalg.eigvalsh(model.damping)
     speed_bound = 2.0 * math.sqrt(float(ev_b[-1] / ev_b[0]))
@@ -188,7 +210,9 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
     i = 0
 
     def contacts_event(pose: Pose, pen: float) -> tuple[str, str, tuple[str, ...]] | None:
-        found = {c.key(): c for c in detect(world, pose, pen)}
+        found = {c.key(): c for c in detect(world, pose, made, pen)}
+        made.clear()
+        made.update(found)
         if stop_on_contact and set(found) - set(desired):
             names = ", ".join(sorted(contact_label(c) for k, c in found.items() if k not in desired))
             return "contact", f"new contact(s) {names} at control step {i}", ()
@@ -200,9 +224,13 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
     def new_contact(pose: Pose) -> tuple[str, str, tuple[str, ...]] | None:
         # between control instants only a new contact is watched for (stop_on_contact), as synth.simulate stops a
         # step at the impact; a lost contact is noticed at the next control instant, as in synth.simulate
-        found = detect(world, pose)
+        found = detect(world, pose, made)
         new = sorted(contact_label(c) for c in found if c.key() not in desired)
-        return ("contact", f"new contact(s) {', '.join(new)} at control step {i}", ()) if new else None
+        if not new:
+            return None
+        made.clear()
+        made.update(c.key() for c in found)
+        return ("contact", f"new contact(s) {', '.join(new)} at control step {i}", ())
 
     done = False
     for i in range(max_steps):  # noqa: B007 - i is read by contacts_event
@@ -257,10 +285,12 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
     else:
         i = max_steps
     final = plant.pose()
-    max_pen = max(max_pen, penetration_depth(world, final))
+    pen_end = penetration_depth(world, final)
+    max_pen = max(max_pen, pen_end)
+    final_keys = tuple(c.key() for c in detect(world, final, made, pen_end))
     return EngineRun(reason, message, final, float(np.linalg.norm(p2 - final.generalized(rho))), max_pen, lost,
                      i + 1 if reason != "goal" else i, engine_steps, plant.time - t0, time.perf_counter() - t_wall,
-                     path)
+                     path, final_keys)
 
 
 def task_settings(task: Task) -> EngineSettings:
@@ -343,10 +373,11 @@ def run_task(plant: Plant, task: Task, method: str = "closed-form", *, world: Ta
     plant.reset(pose)
     base_tol = 1e-3 * task.size
     out = EngineTaskRun(task, method, [])
+    held: tuple[Key, ...] = ()          # the contacts made at the end of the previous step
     for k, step in enumerate(task.steps):
         model = task.step_problem(k, pose)
         here = world_task.step_problem(k, pose)
-        found = detect(here, pose)
+        found = detect(here, pose, held)
         names = tuple(contact_label(c) for c in found)
         if {c.key() for c in found} != {c.key() for c in step.contacts}:
             msg = (f"contacts at the start of step {step.name!r}: detected [{', '.join(names) or 'none'}], declared "
@@ -357,17 +388,18 @@ def run_task(plant: Plant, task: Task, method: str = "closed-form", *, world: Ta
         try:
             if step.free:
                 run = run_problem(plant, model, "constant", world=here, v_c=free_velocity(step, pose, task.base.rho),
-                                  dt=dt, goal_tol=tol_k, stop_on_contact=True, reset=False)
+                                  dt=dt, goal_tol=tol_k, stop_on_contact=True, reset=False, held=held)
             else:
                 run = run_problem(plant, model, method, world=here, dt=dt, goal_tol=tol_k,
                                   uncertainty=uncertainty if method == "qp" else None,
-                                  stop_on_contact=step.until == "contact", reset=False)
+                                  stop_on_contact=step.until == "contact", reset=False, held=held)
         except synth.SynthError as exc:
             out.steps.append(EngineTaskStep(k, step.name, False, "ill-posed", str(exc), None, names))
             break
         ok = run.reason == SUCCESS_REASON[step.until]
         out.steps.append(EngineTaskStep(k, step.name, ok, run.reason, run.message, run, names))
         pose = run.final_pose
+        held = run.final_contacts
         if not ok:
             break
     return out
