@@ -4,7 +4,7 @@ For every variant (one setting changed from the derived ones) and every problem 
 nominal QP): the open-loop comparison (largest angle, largest speed error, mode agreements over the runs whose
 prediction is unique) and, with --closed-loop, the closed-loop runs (goals reached), with the wall time.
 
-    python benchmarks/bench_engines.py [--closed-loop] [--variants base,noslip0,...]
+    python benchmarks/bench_engines.py [--closed-loop] [--variants "derived,noslip 0,..."]
 """
 
 from __future__ import annotations
@@ -31,10 +31,12 @@ BASE = MujocoOptions()
 #: name -> (MuJoCo options, settings factors)
 VARIANTS: dict[str, tuple[MujocoOptions, dict[str, float]]] = {
     "derived": (BASE, {}),
-    "noslip 0": (replace(BASE, noslip_iterations=0), {}),
-    "noslip 50": (replace(BASE, noslip_iterations=50), {}),
-    "noslip 0, impratio 10": (replace(BASE, noslip_iterations=0, impratio=10.0), {}),
-    "noslip 0, solimp .99": (replace(BASE, noslip_iterations=0, solimp=(0.99, 0.99, 0.001, 0.5, 2.0)), {}),
+    "impratio 1": (replace(BASE, impratio=1.0), {}),
+    "impratio 1 + noslip 10": (replace(BASE, impratio=1.0, noslip_iterations=10), {}),
+    "noslip 10": (replace(BASE, noslip_iterations=10), {}),
+    "ccd tolerance 1e-6": (replace(BASE, ccd_tolerance=1e-6), {}),
+    "solimp .9-.95 (default)": (replace(BASE, solimp=(0.9, 0.95, 0.001, 0.5, 2.0)), {}),
+    "solimp .9-.95 + impratio 1": (replace(BASE, impratio=1.0, solimp=(0.9, 0.95, 0.001, 0.5, 2.0)), {}),
     "pyramidal": (replace(BASE, cone="pyramidal"), {}),
     "PGS": (replace(BASE, solver="PGS"), {}),
     "margin 1e-3 size": (replace(BASE, margin=1e-3), {}),
@@ -43,6 +45,7 @@ VARIANTS: dict[str, tuple[MujocoOptions, dict[str, float]]] = {
     "no multiccd": (replace(BASE, multiccd=False), {}),
     "timestep 2x": (BASE, {"timestep": 2 * TIMESTEP}),
     "timestep 0.5x": (BASE, {"timestep": 0.5 * TIMESTEP}),
+    "timestep 0.25x": (BASE, {"timestep": 0.25 * TIMESTEP}),
     "mass 10x": (BASE, {"mass_time": 10 * MASS_TIME}),
     "mass 0.2x": (BASE, {"mass_time": 0.2 * MASS_TIME}),
     "contact time 0.5x": (BASE, {"contact_time": 0.5 * CONTACT_TIME}),
@@ -53,6 +56,7 @@ def run_variant(problems: list[synth.Problem], opts: MujocoOptions, factors: dic
                 closed: bool) -> dict[str, object]:
     """The worst open-loop errors, the agreements and the goals reached of one variant over ``problems``."""
     worst_angle, worst_speed, agree, unique, goals, want, n = 0.0, 0.0, 0, 0, 0, 0, 0
+    where_angle = where_speed = ""
     t0 = time.perf_counter()
     for p in problems:
         dist = float(np.linalg.norm(p.p2 - p.p1))
@@ -65,16 +69,17 @@ def run_variant(problems: list[synth.Problem], opts: MujocoOptions, factors: dic
             if ol.status == "unique":
                 unique += 1
                 agree += int(ol.agree)
-                if ol.angle_deg is not None:
-                    worst_angle = max(worst_angle, ol.angle_deg)
-                if ol.speed_ratio is not None:
-                    worst_speed = max(worst_speed, abs(ol.speed_ratio - 1.0))
+                if ol.angle_deg is not None and ol.angle_deg > worst_angle:
+                    worst_angle, where_angle = ol.angle_deg, f"{p.name} {m}"
+                if ol.speed_ratio is not None and abs(ol.speed_ratio - 1.0) > worst_speed:
+                    worst_speed, where_speed = abs(ol.speed_ratio - 1.0), f"{p.name} {m}"
             if closed:
                 sim_ok = synth.simulate(p, m).reached_goal
                 run = run_problem(plant, p, m)
                 want += int(sim_ok)
                 goals += int(run.reached_goal and sim_ok)
     out: dict[str, object] = {"angle": worst_angle, "speed": worst_speed, "agree": f"{agree}/{unique}",
+                              "where": f"angle: {where_angle}; speed: {where_speed}",
                               "seconds": time.perf_counter() - t0, "runs": n}
     if closed:
         out["goal"] = f"{goals}/{want}"
@@ -85,7 +90,7 @@ def main() -> None:
     """Print one line per variant."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--closed-loop", action="store_true")
-    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated names of VARIANTS")
     args = ap.parse_args()
     root = Path(__file__).resolve().parent.parent
     problems = [synth.load_problem(f) for f in sorted(glob.glob(str(root / "problems" / "*.toml")))]
@@ -97,7 +102,8 @@ def main() -> None:
         opts, factors = VARIANTS[name]
         r = run_variant(problems, opts, factors, args.closed_loop)
         print(f"{name:<22} {r['angle']:>9.3f}° {100 * float(r['speed']):>13.3f}% {r['agree']:>7}"
-              + (f" {r['goal']:>7}" if args.closed_loop else "") + f" {r['seconds']:>7.1f}s", flush=True)
+              + (f" {r['goal']:>7}" if args.closed_loop else "") + f" {r['seconds']:>7.1f}s  ({r['where']})",
+              flush=True)
 
 
 if __name__ == "__main__":

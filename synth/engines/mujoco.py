@@ -8,15 +8,17 @@ The model (``docs/engines.md`` gives the reason for every setting):
   at the origin of {T}); mass ``m``, inertia ``m rho^2`` about z, centre of mass at the origin of {T}; no gravity;
 - collisions only through explicit ``<pair>``s (every geom has ``contype = conaffinity = 0``), one per
   (mobile piece, fixed piece), each with its friction (:attr:`World.friction`), condim 3, margin 0,
-  ``solref = (contact_time, damping_ratio)``;
+  ``solref = (contact_time, damping_ratio)``, constant impedance ``solimp = (0.99, 0.99, ...)`` (the constraint
+  follows its reference dynamics to 1 %, at any penetration and in any unit of length);
 - the damping controller ``tau = K (theta_dot_c - theta_dot)``, ``K = S B S = sum_j lambda_j e_j e_j^T``, as three
   fixed tendons ``L_j = e_j . theta`` each driven by a velocity actuator of gain ``lambda_j`` with control
   ``e_j . theta_dot_c``: the tendon force ``lambda_j (e_j . theta_dot_c - e_j . theta_dot)`` acts on the joints
   as ``e_j`` times itself, and the three sum to ``K (theta_dot_c - theta_dot)``. ``mj_step`` runs any number
   of steps without Python;
-- options: elliptic friction cone, Newton solver, ``implicitfast`` integration (the actuators' damping is
-  integrated implicitly), ``noslip_iterations = 10`` (removes the creep of soft friction at sticking
-  contacts), multi-point convex collisions (``multiccd``).
+- options: elliptic friction cone with ``impratio = 10`` (friction rows ten times harder than the normal one:
+  a tenth of the soft friction's creep), Newton solver, ``implicitfast`` integration (the actuators' damping is
+  integrated implicitly), ``noslip_iterations = 0``, multi-point convex collisions (``multiccd``) with the
+  penetration computed to ``1e-10 size`` (``ccd_tolerance``; MuJoCo's default ``1e-6`` is absolute).
 """
 
 from __future__ import annotations
@@ -47,11 +49,12 @@ class MujocoOptions:
     cone: str = "elliptic"
     solver: str = "Newton"
     integrator: str = "implicitfast"
-    noslip_iterations: int = 10
+    noslip_iterations: int = 0
     margin: float = 0.0              # as a fraction of size
     softness: float = 1.0            # contact time constant multiplied by this
-    impratio: float = 1.0
-    solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)  # width as a fraction of size
+    impratio: float = 10.0
+    ccd_tolerance: float = 1e-10     # as a fraction of size
+    solimp: tuple[float, float, float, float, float] = (0.99, 0.99, 0.001, 0.5, 2.0)  # width as a fraction of size
     iterations: int = 100
     tolerance: float = 1e-10
     multiccd: bool = True
@@ -98,7 +101,7 @@ def mjcf(world: World, name: str = "synth", options: MujocoOptions | None = None
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{s.timestep!r}" gravity="0 0 0" integrator="{o.integrator}" cone="{o.cone}" solver="{o.solver}"
           iterations="{o.iterations}" tolerance="{o.tolerance!r}" noslip_iterations="{o.noslip_iterations}"
-          impratio="{o.impratio!r}"{extra}>{flags}</option>
+          impratio="{o.impratio!r}" ccd_tolerance="{o.ccd_tolerance * s.size!r}"{extra}>{flags}</option>
   <asset>
 {chr(10).join(assets)}
   </asset>
