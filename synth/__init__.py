@@ -13,15 +13,18 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 
 from typing import TYPE_CHECKING, Any
 
+from synth._version import __version__
+
 if TYPE_CHECKING:
     from synth.analysis.simulation import SimulationResult, simulate
     from synth.certify.margins import Margins, margins
     from synth.commands.closed_form import closed_form_command
-    from synth.commands.qp.tracking import synthesize
     from synth.commands.result import Command, SolverInfo
+    from synth.commands.synthesize import synthesize
     from synth.engines.crosscheck import crosscheck
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
-    from synth.forward import Prediction, Solution, predict
+    from synth.forward import predict
+    from synth.forward.results import Prediction, Solution
     from synth.geometry.cedge import CEdgeSection, c_edge_section, c_edge_tangent
     from synth.geometry.contact import ContactGeometry, basic_contact, contact_geometries, contact_geometry
     from synth.geometry.detect import detect_contacts
@@ -45,11 +48,11 @@ _LAZY = {
     "Margins": "certify.margins",
     "Polygon": "model.polygon",
     "Pose": "model.problem",
-    "Prediction": "forward",
+    "Prediction": "forward.results",
     "Problem": "model.problem",
     "ProblemFileError": "errors",
     "SimulationResult": "analysis.simulation",
-    "Solution": "forward",
+    "Solution": "forward.results",
     "SolverError": "errors",
     "SolverInfo": "commands.result",
     "SynthError": "errors",
@@ -68,7 +71,7 @@ _LAZY = {
     "margins": "certify.margins",
     "predict": "forward",
     "simulate": "analysis.simulation",
-    "synthesize": "commands.qp.tracking",
+    "synthesize": "commands.synthesize",
 }
 
 
@@ -86,7 +89,6 @@ def __dir__() -> list[str]:
     return sorted(__all__)
 
 
-__version__ = "0.1.0"
 
 __all__ = [
     "CEdgeSection",

@@ -161,7 +161,7 @@ BAD_CALLS: list[tuple[str, Callable[[], Any], str]] = [
     ("basic_contact-rho-0", lambda: basic_contact(box().mobile, box().fixed[0], "B", 0, 2, ORIGIN, 0.0, 0.3),
      r"rho = 0\.0 is out of range"),
     ("basic_contact-kind-C", lambda: basic_contact(box().mobile, box().fixed[0], "C", 0, 2, ORIGIN, 0.5, 0.3),
-     r"kind = 'C'; valid: 'A', 'B'"),
+     r"kind = 'C'; valid: 'A' \(mobile edge against fixed vertex\), 'B'"),
     ("basic_contact-mobile-index", lambda: basic_contact(box().mobile, box().fixed[0], "B", 4, 2, ORIGIN, 0.5, 0.3),
      r"mobile_index = 4 is out of range: valid 0\.\.3"),
     ("basic_contact-fixed-index", lambda: basic_contact(box().mobile, box().fixed[0], "A", 0, -1, ORIGIN, 0.5, 0.3),
@@ -282,7 +282,7 @@ def _sweep(source: Any = None, samples: int = 2, **kw: Any) -> Any:
 
 def _load_source(text: str) -> Any:
     """load_source of ``text`` written to a temporary file."""
-    from synth.analysis.sweep import load_source
+    from synth.io.task_file import load_source
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "p.toml"
@@ -291,13 +291,14 @@ def _load_source(text: str) -> Any:
 
 
 def _load_task(path: Any) -> Any:
-    from synth.analysis.task import load_task
+    from synth.io.task_file import load_task
 
     return load_task(path)
 
 
 def _run_task(**kw: Any) -> Any:
-    from synth.analysis.task import load_task, run_task
+    from synth.analysis.task import run_task
+    from synth.io.task_file import load_task
 
     return run_task(load_task(TASK), **kw)
 
@@ -340,8 +341,7 @@ def run_cli(args: list[str]) -> subprocess.CompletedProcess[str]:
 
 def _file_cases() -> list[tuple[str, list[str], str, int]]:
     """(id, argv, regex of the error line, exit code) for every bad problem and task file."""
-    from .test_problem_file import BAD_CASES
-    from .test_task import BAD_FILES
+    from .bad_cases import BAD_CASES, BAD_FILES
 
     cases = []
     for path in sorted((ROOT / "tests" / "bad_problems").glob("*.toml")):

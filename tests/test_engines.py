@@ -121,11 +121,14 @@ def test_an_unknown_engine_is_bad_input() -> None:
 
 
 def test_the_sweep_refuses_an_unknown_plant() -> None:
-    """sweep(plant=...) accepts rigid, mujoco and drake."""
+    """engine_plant accepts rigid, mujoco and drake; sweep(plant=...) refuses a plain name."""
     from synth.analysis.sweep import sweep
+    from synth.engines.sweep import engine_plant
 
     with pytest.raises(InputError, match="plant = 'bullet'; valid: 'rigid', 'mujoco', 'drake'"):
-        sweep(load_problem(BOX), 1, plant="bullet")
+        engine_plant("bullet")
+    with pytest.raises(InputError, match=r"plant = 'mujoco'; valid: None .*engine_plant\('mujoco'\)"):
+        sweep(load_problem(BOX), 1, plant="mujoco")  # type: ignore[arg-type]
 
 
 def test_crosscheck_is_public() -> None:

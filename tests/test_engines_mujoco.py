@@ -217,9 +217,10 @@ def test_the_sweep_runs_the_same_plants_in_mujoco() -> None:
     """--plant mujoco: every sample has rigid and MuJoCo rows with the same drawn plant, and the rigid rows are
     those of a rigid-only sweep with the same seed."""
     from synth.analysis.sweep import sweep
+    from synth.engines.sweep import engine_plant
 
     p = load_problem(PROBLEMS / "peg-at-chamfer.toml")
-    both = sweep(p, 3, seed=4, workers=1, scales=(1.0,), plant="mujoco")
+    both = sweep(p, 3, seed=4, workers=1, scales=(1.0,), plant=engine_plant("mujoco"))
     rigid = sweep(p, 3, seed=4, workers=1, scales=(1.0,))
     assert both.methods == ("closed-form", "qp", "closed-form@mujoco", "qp@mujoco")
     assert [r for r in both.rows if "plant" not in r] == rigid.rows

@@ -21,13 +21,9 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import hashlib
 import io
-import json
 import math
 import os
-import pickle
-import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -36,15 +32,18 @@ from typing import Any
 
 import numpy as np
 
-from synth.analysis.plant import default_start_error, draw_plant
-from synth.analysis.pool import Interrupted, deferred_sigint, process_pool
-from synth.analysis.simulation import SimulationResult, _key, simulate_safely
-from synth.analysis.task import Task, TaskResult, is_task_data, make_task, run_task
+from synth.analysis.paired import paired_counts
+from synth.analysis.plant import PlantSample, default_start_error, draw_plant
+from synth.analysis.pool import Interrupted, process_pool
+from synth.analysis.records import SampleRecords, SampleSpec, SecondPlant, sweep_header
+from synth.analysis.simulation import SimulationResult, simulate_safely
+from synth.analysis.task import TaskResult, run_task
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
-from synth.io.outputs import OutputDir, atomic_write
+from synth.io.outputs import atomic_write
 from synth.io.progress import Progress
 from synth.model.problem import Problem
+from synth.model.task import Task
 
 #: Default scales of the uncertainty set (and of the start error).
 DEFAULT_SCALES = (0.25, 0.5, 1.0, 1.5, 2.0)
@@ -59,11 +58,6 @@ GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 DASK_CONNECT_TIMEOUT = 5.0
-#: Name of the per-sample records file in a sweep's output directory.
-RECORDS = "samples.jsonl"
-#: Records are fsynced at most this often [s] (each is written to the file at once; fsync protects against an OS
-#: crash, and costs up to tens of ms on some file systems).
-FSYNC_INTERVAL = 1.0
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -82,27 +76,8 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     return (lo, hi)
 
 
-def load_source(path: str | Path) -> Problem | Task:
-    """Load a problem file or a task file (a file with ``[[steps]]``)."""
-    from synth.io.problem_file import make_problem, read_toml
-
-    p = str(path)
-    data = read_toml(path)  # the problem files' reader: the same errors (missing, unreadable, not TOML, ...)
-    return make_task(data, path=p) if is_task_data(data) else make_problem(data, path=p)
 
 
-@dataclass(frozen=True)
-class SampleSpec:
-    """What one sample needs; picklable (sent to worker processes or Dask workers)."""
-
-    source: Problem | Task
-    index: int
-    seed: np.random.SeedSequence
-    scale: float
-    start_error: tuple[float, float, float]
-    methods: tuple[str, ...]
-    dt: float | None
-    plant: str = "rigid"
 
 
 def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[str]]) -> float:
@@ -113,6 +88,22 @@ def _min_normal_force(sims: Sequence[SimulationResult], desired: Sequence[set[st
                 if k in keys:
                     best = min(best, ln)
     return best if math.isfinite(best) else math.nan
+
+
+def _set_scales(sims: Sequence[SimulationResult]) -> dict[str, Any]:
+    """Per sample: robust control steps, how many covered less than the whole uncertainty set, and the smallest
+    fraction covered (None without robust steps; :mod:`synth.commands.degrade`)."""
+    scales = [s.set_scale for sim in sims for s in sim.steps if s.set_scale is not None]
+    hist = [0] * len(SET_SCALE_BINS)
+    for x in scales:
+        hist[0 if x <= 0.0 else 5 if x >= 1.0 else 1 + min(3, int(4.0 * x - 1e-12))] += 1
+    return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
+            "min_set_scale": min(scales) if scales else None, "set_scale_hist": ";".join(map(str, hist))}
+
+
+#: Bins of the per-step fraction of the uncertainty set covered (``set_scale_hist``: counts of steps, ';'-joined):
+#: the nominal QP, (0, 1/4], (1/4, 1/2], (1/2, 3/4], (3/4, 1), the whole set.
+SET_SCALE_BINS = ("0 (nominal QP)", "(0, 0.25]", "(0.25, 0.5]", "(0.5, 0.75]", "(0.75, 1)", "1 (whole set)")
 
 
 def _fmt(x: Any) -> Any:
@@ -148,37 +139,45 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
                  "goal_offset": max(ps.goal_offsets)})
     rows = []
     for m in spec.methods:
-        row = dict(row0, method=m)
-        if isinstance(src, Task):
-            assert isinstance(ps.plant, Task)
-            tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
-                                      goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
-            sims = [s.simulation for s in tr.steps if s.simulation is not None]
-            desired = [{_key(c) for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
-            last = sims[-1] if sims else None
-            failed = tr.failed_step
-            row.update({"success": int(tr.success), "reason": tr.reason,
-                        "message": "" if failed is None else failed.message,
-                        "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
-                        "final_error": math.nan if last is None else last.final_error,
-                        "min_normal_force": _min_normal_force(sims, desired),
-                        "max_penetration": tr.max_penetration})
-        else:
-            assert isinstance(ps.plant, Problem)
-            sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
-                                  goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
-                                  uncertainty=src.uncertainty if m == "qp" else None)
-            row.update({"success": int(sim.reached_goal), "reason": sim.reason,
-                        "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
-                        "control_steps": len(sim.steps), "final_error": sim.final_error,
-                        "min_normal_force": _min_normal_force([sim], [{_key(c) for c in src.contacts}]),
-                        "max_penetration": sim.max_penetration})
-        rows.append(row)
-    if spec.plant != "rigid":  # the same plant in an engine (synth.engines.sweep)
-        from synth.engines.sweep import engine_rows
-
-        rows += engine_rows(src, ps.plant, ps.goal_offsets, spec.methods, spec.plant, row0, spec.dt, GOAL_SLACK)
+        update, _ = _run_method(spec, ps, m)
+        rows.append(dict(row0, method=m, **update))
+    if spec.plant is not None:  # the same drawn world in a second plant (an engine, synth.engines.sweep)
+        rows += spec.plant.rows(src, ps.plant, ps.goal_offsets, spec.methods, row0, spec.dt, GOAL_SLACK)
     return rows
+
+
+def _run_method(spec: SampleSpec, ps: PlantSample, m: str) -> tuple[dict[str, Any], SimulationResult | TaskResult]:
+    """Run method ``m`` in the sample's plant: the row's outcome fields, and the run itself."""
+    src = spec.source
+    if isinstance(src, Task):
+        assert isinstance(ps.plant, Task)
+        tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
+                                  goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
+        sims = [s.simulation for s in tr.steps if s.simulation is not None]
+        desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
+        last = sims[-1] if sims else None
+        failed = tr.failed_step
+        return {"success": int(tr.success), "reason": tr.reason, "message": "" if failed is None else failed.message,
+                "steps_done": sum(1 for s in tr.steps if s.success), "control_steps": tr.control_steps,
+                "final_error": math.nan if last is None else last.final_error,
+                "min_normal_force": _min_normal_force(sims, desired), "max_penetration": tr.max_penetration,
+                **_set_scales(sims)}, tr
+    assert isinstance(ps.plant, Problem)
+    sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
+                          goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
+                          uncertainty=src.uncertainty if m == "qp" else None)
+    return {"success": int(sim.reached_goal), "reason": sim.reason,
+            "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
+            "control_steps": len(sim.steps), "final_error": sim.final_error,
+            "min_normal_force": _min_normal_force([sim], [{c.label() for c in src.contacts}]),
+            "max_penetration": sim.max_penetration, **_set_scales([sim])}, sim
+
+
+def replay(spec: SampleSpec, method: str) -> tuple[PlantSample, SimulationResult | TaskResult]:
+    """Run one sample's method again, exactly as the sweep did (same seed, same plant), keeping the whole run (to
+    draw it); raises RuntimeError when the sample's plant is invalid."""
+    ps = draw_plant(spec.source, np.random.default_rng(spec.seed), scale=spec.scale, start_error=spec.start_error)
+    return ps, _run_method(spec, ps, method)[1]
 
 
 def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -197,7 +196,9 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "reasons": dict(sorted(Counter(str(r["reason"]) for r in rows).items())),
             "min_normal_force": q("min_normal_force", (0.0, 0.05, 0.5, 0.95, 1.0)),
             "final_error": q("final_error", (0.0, 0.05, 0.5, 0.95, 1.0)),
-            "control_steps": q("control_steps", (0.0, 0.05, 0.5, 0.95, 1.0))}
+            "control_steps": q("control_steps", (0.0, 0.05, 0.5, 0.95, 1.0)),
+            "samples_below_full_set": sum(1 for r in rows if int(r.get("steps_below_full_set", 0)) > 0),
+            "steps_below_full_set": sum(int(r.get("steps_below_full_set", 0)) for r in rows)}
 
 
 @dataclass
@@ -218,6 +219,8 @@ class SweepResult:
     meta: dict[str, Any] = field(default_factory=dict)
     #: Samples taken from the records of an earlier run (``resume=True``) rather than run now.
     resumed: int = 0
+    #: The control period of the runs [s] (None: the simulator's default).
+    dt: float | None = None
 
     @property
     def samples_done(self) -> int:
@@ -253,13 +256,20 @@ class SweepResult:
         for m in self.methods:
             out["methods"][m] = {"overall": _stats(self.by_method(m)),
                                  "by_scale": {repr(s): _stats(self.by_method(m, s)) for s in self.scales}}
-        if len(self.methods) >= 2:
-            a, b = self.methods[:2]
-            sa = {r["sample"]: int(r["success"]) for r in self.by_method(a)}
-            sb = {r["sample"]: int(r["success"]) for r in self.by_method(b)}
-            pairs = Counter((sa[i], sb[i]) for i in sa)
-            out["paired"] = {"methods": [a, b], "both": pairs[(1, 1)], f"only {a}": pairs[(1, 0)],
-                             f"only {b}": pairs[(0, 1)], "neither": pairs[(0, 0)]}
+        pairs = [self.paired(a, b) for i, a in enumerate(self.methods) for b in self.methods[i + 1:]]
+        if pairs:
+            out["paired"] = pairs[0]  # the first two methods (the default: closed form against the robust QP)
+            out["pairs"] = pairs
+        return out
+
+    def paired(self, a: str, b: str) -> dict[str, Any]:
+        """The paired outcomes of methods ``a`` and ``b`` (:func:`synth.analysis.paired.paired_counts`): overall, with
+        the exact McNemar p-value, and ``by_scale``."""
+        def outcomes(m: str, scale: float | None = None) -> dict[int, int]:
+            return {int(r["sample"]): int(r["success"]) for r in self.by_method(m, scale)}
+
+        out = paired_counts(outcomes(a), outcomes(b), (a, b))
+        out["by_scale"] = {repr(s): paired_counts(outcomes(a, s), outcomes(b, s), (a, b)) for s in self.scales}
         return out
 
     def columns(self) -> list[str]:
@@ -288,33 +298,11 @@ class SweepResult:
         written atomically; a partial sweep's file starts with a ``# partial: k of N samples`` line."""
         atomic_write(path, self.csv_text())
 
-    def write(self, out: str | Path | OutputDir) -> dict[str, str]:
-        """Write ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png`` and ``margins.png``
-        into directory ``out`` (each atomically); returns their paths.
-
-        ``out`` is a path or a :class:`synth.io.outputs.OutputDir` (a path: the previous sweep's files
-        there are removed first, apart from its records ``samples.jsonl``).
-        """
-        d = out if isinstance(out, OutputDir) else OutputDir(out, "sweep", keep=(RECORDS,))
-        names = {"csv": "samples.csv", "summary": "summary.json", "success_plot": "success_vs_uncertainty.png",
-                 "margins_plot": "margins.png"}
-        files = {k: str(d.root / v) for k, v in names.items()}
-        if RECORDS in d.files:
-            files = {"records": str(d.root / RECORDS), **files}
-        d.write_text(names["csv"], self.csv_text())
-        with d.atomic(names["success_plot"]) as tmp:
-            plot_success(self, tmp)
-        with d.atomic(names["margins_plot"]) as tmp:
-            plot_margins(self, tmp)
-        s = self.summary()
-        s["files"] = files
-        d.write_text(names["summary"], json.dumps(s, indent=2, default=float) + "\n")
-        return files
 
 
 def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
                  start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS,
-                 dt: float | None = None, plant: str = "rigid") -> list[SampleSpec]:
+                 dt: float | None = None, plant: SecondPlant | None = None) -> list[SampleSpec]:
     """The samples of a sweep: sample ``i`` has the ``i``-th child seed of ``SeedSequence(seed)`` and
     scale ``scales[i % len(scales)]``."""
     base = source.base if isinstance(source, Task) else source
@@ -327,149 +315,21 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
             for i in range(samples)]
 
 
-def source_digest(source: Problem | Task) -> str:
-    """SHA-256 of the file ``source`` was loaded from (of its pickle when it has no file)."""
-    base = source.base if isinstance(source, Task) else source
-    f = Path(base.path)
-    try:
-        if f.is_file():
-            return hashlib.sha256(f.read_bytes()).hexdigest()
-    except OSError:
-        pass
-    return "pickle:" + hashlib.sha256(pickle.dumps(source)).hexdigest()
 
 
-def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int, samples: int,
-                 scales: Sequence[float]) -> dict[str, Any]:
-    """The header record of a sweep: everything its rows depend on."""
-    from synth import __version__
-
-    base = source.base if isinstance(source, Task) else source
-    s0 = specs[0]
-    return {"record": "header", "format": 1, "synth": __version__, "source": base.path,
-            "source_sha256": source_digest(source), "kind": "task" if isinstance(source, Task) else "problem",
-            "seed": int(seed), "samples": int(samples), "scales": [float(x) for x in scales],
-            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt,
-            "plant": s0.plant}
 
 
-#: Header fields that must agree for a sweep to be resumed, and how to name them in a message.
-RESUME_FIELDS = {"source_sha256": "file content (SHA-256)", "kind": "kind", "seed": "seed", "samples": "samples",
-                 "scales": "scales", "start_error": "start error", "methods": "methods", "dt": "dt",
-                 "synth": "synth version", "plant": "plant"}
 
 
-def _plain(x: Any) -> Any:
-    """Python numbers for numpy scalars (for JSON)."""
-    if isinstance(x, (np.bool_, bool)):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    raise TypeError(f"not JSON serializable: {type(x).__name__}")
 
 
-class SampleRecords:
-    """The append-only records of a sweep: a JSON-lines file, one header line (:func:`sweep_header`)
-    then one line ``{"record": "sample", "sample": i, "rows": [...]}`` per finished sample, in the
-    order they finished; each line is written with one ``write`` call as its sample finishes (a
-    kill or crash of the process loses nothing) and fsynced within :data:`FSYNC_INTERVAL` s (an OS
-    crash or power loss can lose that last second).
-
-    Open with :meth:`create` (a new file, written atomically with its header) or :meth:`resume`
-    (an existing file whose header must match; a torn last line, left by a crash while writing,
-    is cut off). ``done`` maps a sample's index to its rows.
-    """
-
-    def __init__(self, path: Path, fd: int, done: dict[int, list[dict[str, Any]]]) -> None:
-        self.path = path
-        self._fd = fd
-        self.done = done
-        self._synced = time.monotonic()
-
-    @classmethod
-    def create(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
-        """Start a new records file with ``header`` (replacing any file there)."""
-        p = Path(path)
-        atomic_write(p, json.dumps(header, allow_nan=True) + "\n")
-        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), {})
-
-    @classmethod
-    def resume(cls, path: str | Path, header: dict[str, Any]) -> SampleRecords:
-        """Open existing records to continue them; :class:`synth.errors.InputError` when there are none,
-        they are not a sweep's records, or their header differs from ``header``."""
-        p = Path(path)
-        try:
-            raw = p.read_bytes()
-        except FileNotFoundError:
-            raise InputError(f"--resume: no records {p} to resume from (they are written by a sweep with "
-                             f"--out {p.parent}); run without --resume to start") from None
-        except OSError as exc:
-            raise InputError(f"--resume: cannot read {p} ({exc.strerror or exc})") from None
-        good = raw.rfind(b"\n") + 1           # a last line without its newline was cut by a crash
-        lines = raw[:good].split(b"\n")[:-1]
-        if not lines:
-            raise InputError(f"--resume: {p} is empty; run without --resume to start")
-        try:
-            head = json.loads(lines[0])
-        except ValueError:
-            head = None
-        if not isinstance(head, dict) or head.get("record") != "header":
-            raise InputError(f"--resume: {p} does not start with a sweep's header record")
-        diff = [f"{label} {head.get(k)!r} there, {header[k]!r} here" for k, label in RESUME_FIELDS.items()
-                if head.get(k) != header[k]]
-        if diff:
-            raise InputError(f"--resume: {p} holds another sweep: " + "; ".join(diff) + ". Resume with the same "
-                             "FILE and options, or run without --resume to start over")
-        done: dict[int, list[dict[str, Any]]] = {}
-        n = int(header["samples"])
-        for k, line in enumerate(lines[1:], 2):
-            try:
-                rec = json.loads(line)
-                i, rows = rec["sample"], rec["rows"]
-                ok = rec.get("record") == "sample" and isinstance(i, int) and 0 <= i < n and isinstance(rows, list)
-            except (ValueError, KeyError, TypeError):
-                ok = False
-            if not ok:
-                raise InputError(f"--resume: {p} line {k} is not a sample record; the file is damaged")
-            done.setdefault(i, rows)
-        if good < len(raw):
-            with open(p, "rb+") as fh:
-                fh.truncate(good)
-        return cls(p, os.open(p, os.O_WRONLY | os.O_APPEND), done)
-
-    def append(self, index: int, rows: list[dict[str, Any]]) -> None:
-        """Record sample ``index`` (once; a repeat is ignored): one line, written at once, fsynced within
-        :data:`FSYNC_INTERVAL` s (and at :meth:`close`)."""
-        if index in self.done:
-            return
-        line = json.dumps({"record": "sample", "sample": index, "rows": rows}, default=_plain, allow_nan=True)
-        data = (line + "\n").encode("utf-8")
-        with deferred_sigint():
-            n = os.write(self._fd, data)
-            while n < len(data):                 # regular files take it all at once; be safe anyway
-                n += os.write(self._fd, data[n:])
-            self.done[index] = rows
-        if time.monotonic() - self._synced >= FSYNC_INTERVAL:
-            os.fsync(self._fd)
-            self._synced = time.monotonic()
-
-    def close(self) -> None:
-        """Flush to disk and close."""
-        if self._fd >= 0:
-            try:
-                os.fsync(self._fd)
-            finally:
-                os.close(self._fd)
-                self._fd = -1
 
 
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
           scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
           start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
           progress: bool = False, records: str | Path | None = None, resume: bool = False,
-          plant: str = "rigid") -> SweepResult:
+          plant: SecondPlant | None = None) -> SweepResult:
     """Run a Monte Carlo sweep of ``source`` (a problem or a task).
 
     Parameters
@@ -500,9 +360,9 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
     resume : bool
         Continue from ``records`` (same parameters, else :class:`synth.errors.InputError`): only the
         samples not recorded there run, and the result is the one of an uninterrupted run.
-    plant : str
-        ``"rigid"`` (synth's model), or ``"mujoco"`` / ``"drake"``: every sample also runs each method in that
-        engine (rows of method ``"<method>@<engine>"``, :mod:`synth.engines.sweep`).
+    plant : SecondPlant, optional
+        A second plant every sample also runs each method in, beside synth's rigid model:
+        ``synth.engines.sweep.engine_plant("mujoco")`` (or ``"drake"``) gives rows of method ``"<method>@<engine>"``.
 
     Raises
     ------
@@ -534,12 +394,10 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         check_number(x, f"start_error[{k}]", 0.0)
     if resume and records is None:
         raise InputError("resume=True needs records (the file to resume from)")
-    methods_out = tuple(methods)
-    if plant != "rigid":
-        from synth.engines.sweep import check_plant, engine_method
-
-        check_plant(plant)
-        methods_out += tuple(engine_method(m, plant) for m in methods)
+    if plant is not None and not callable(getattr(plant, "rows", None)):
+        raise InputError(f"plant = {show(plant)}; valid: None (the rigid model only) or a second plant such as "
+                         "synth.engines.sweep.engine_plant('mujoco')")
+    methods_out = tuple(methods) + (() if plant is None else plant.labels(tuple(methods)))
     specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt,
                          plant=plant)
     scales_t = tuple(float(s) for s in scales)
@@ -579,7 +437,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
             log.close()
     rows = [r for i in sorted(results) for r in results[i]]
     res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, methods_out, {"executor": where},
-                      resumed)
+                      resumed, dt)
     if interrupted:
         raise Interrupted(res, len(results), samples)
     return res
@@ -621,79 +479,7 @@ def _run_dask(specs: list[SampleSpec], address: str, record: Callable[[int, list
             raise
 
 
-def plot_success(res: SweepResult, path: str | Path | None = None) -> Any:
-    """Success rate against the uncertainty scale per method, with Wilson 95% error bars."""
-    from synth.report.plot import subplots
-
-    fig, ax = subplots(figsize=(5.5, 3.8))
-    for j, m in enumerate(res.methods):
-        xs, ys, lo, hi = [], [], [], []
-        for s in res.scales:
-            rows = res.by_method(m, s)
-            if not rows:
-                continue
-            k = sum(int(r["success"]) for r in rows)
-            a, b = wilson_interval(k, len(rows))
-            xs.append(s + (j - 0.5) * 0.02 * max(res.scales))
-            ys.append(k / len(rows))
-            lo.append(max(0.0, k / len(rows) - a))
-            hi.append(max(0.0, b - k / len(rows)))
-        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=m)
-    ax.set_xlabel("uncertainty scale (1 = the file's [uncertainty] and start error)")
-    ax.set_ylabel("success rate (Wilson 95%)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(f"{res.source.name}: {res.partial_note() or f'{res.samples} samples'}", fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path)
-    return fig
 
 
-def plot_margins(res: SweepResult, path: str | Path | None = None) -> Any:
-    """Histograms of the smallest normal force over the run, the final error and the control steps."""
-    from synth.report.plot import subplots
-
-    fig, axes = subplots(3, figsize=(11, 3.4))
-    keys = [("min_normal_force", "smallest normal force of a desired contact"),
-            ("final_error", "final distance to the (last step's) goal"), ("control_steps", "control steps")]
-    for m in res.methods:
-        rows = res.by_method(m)
-        for ax, (key, _) in zip(axes, keys, strict=True):
-            v = [float(r[key]) for r in rows if key in r and not math.isnan(float(r[key]))]
-            if v:
-                ax.hist(v, bins=30, alpha=0.55, label=m)
-    for ax, (_, label) in zip(axes, keys, strict=True):
-        ax.set_xlabel(label, fontsize=8)
-        ax.set_ylabel("samples")
-        if ax.get_legend_handles_labels()[0]:       # nothing to label when no sample finished
-            ax.legend(fontsize=8)
-    if res.partial:
-        fig.suptitle(f"{res.source.name}: {res.partial_note()}", fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path)
-    return fig
 
 
-def summary_text(summary: dict[str, Any]) -> str:
-    """A short table of the success rates."""
-    lines = [f"{summary['source']}: {summary['samples']} samples, seed {summary['seed']}, "
-             f"start error {summary['start_error']} ({summary.get('executor', '')})"]
-    if summary.get("partial"):
-        lines.append(f"  partial: {summary['samples_done']} of {summary['samples']} samples (interrupted)")
-    head = f"  {'method':<12} {'scale':>6} {'n':>5} {'success':>8} {'rate':>7}  {'Wilson 95%':<16} reasons"
-    lines.append(head)
-    for m, d in summary["methods"].items():
-        for name, st in [*d["by_scale"].items(), ("all", d["overall"])]:
-            if not st["n"]:
-                continue
-            lo, hi = st["wilson95"]
-            reasons = ", ".join(f"{k} {v}" for k, v in st["reasons"].items())
-            lines.append(f"  {m:<12} {name:>6} {st['n']:>5} {st['successes']:>8} {st['rate']:>7.3f}  "
-                         f"[{lo:.3f}, {hi:.3f}]   {reasons}")
-    if "paired" in summary:
-        p = summary["paired"]
-        lines.append("  paired: " + ", ".join(f"{k} {v}" for k, v in p.items() if k != "methods"))
-    return "\n".join(lines)

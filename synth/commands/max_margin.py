@@ -33,16 +33,17 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.certify.margins import UncertaintyBox, certified_scale, desired_solution, uncertainty_box
-from synth.commands.result import SLIDING_SENSE, Command, desired_modes, desired_velocity_t
+from synth.commands.closed_form import closed_form_from_state
+from synth.commands.qp.tracking import synthesize_from_state
+from synth.commands.result import Command
 from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
 from synth.forward import predict
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
-
-Array = NDArray[np.float64]
 
 
 def _directions(modes: tuple[str, ...], mu: list[float]) -> list[list[float]]:
@@ -111,13 +112,10 @@ def max_margin_command(state: ContactState, p2: Array, *, speed: float, push: fl
     IllPosedError
         When no candidate can be formed (at the goal, degenerate C-edge).
     """
-    from synth.commands.closed_form import closed_form_from_state
-    from synth.commands.qp.tracking import synthesize_from_state
-
     pose = state.pose
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_tt = desired_velocity_t(state.contacts, p1, p2t, speed, tol=tol)
+    v_tt = desired_velocity_floats(state.contacts, p1, p2t, speed, tol=tol)
     v_t = np.array(v_tt)
     modes = desired_modes(state.contacts, v_tt)
     K = len(modes)

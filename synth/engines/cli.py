@@ -89,9 +89,10 @@ def _mean_cost(rows: list[dict[str, Any]], closed: bool) -> float:
 
 def cmd_crosscheck(args: argparse.Namespace) -> int:
     """Run the cross-checks and print the table (or JSON); exit 0 when everything agrees, 3 otherwise."""
-    from synth import SynthError, load_problem
     from synth.engines import require
     from synth.engines.crosscheck import crosscheck
+    from synth.errors import SynthError
+    from synth.io.problem_file import load_problem
 
     require(args.engine)                       # before loading anything: a missing engine is one clear error
     problems = [load_problem(f) for f in args.files]

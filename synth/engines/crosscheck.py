@@ -32,9 +32,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import synth
+from synth.analysis.simulation import simulate
 from synth.engines.runs import EngineRun, command_at, make_plant, run_problem
 from synth.engines.world import problem_settings, world_of
+from synth.forward import predict
+from synth.geometry.contact import contact_geometry
+from synth.geometry.state import contact_state
 from synth.model.problem import Pose, Problem, Uncertainty
 
 Array = NDArray[np.float64]
@@ -154,7 +157,7 @@ def engine_modes(problem: Problem, pose: Pose, v: Array, v_c_norm: float) -> lis
     out = []
     tol = MODE_TOL * v_c_norm
     for spec in problem.contacts:
-        g = synth.contact_geometry(problem, spec, pose)
+        g = contact_geometry(problem, spec, pose)
         normal, slide = float(g.n_prime @ v), float(g.v_f @ v)
         out.append("separate" if normal > tol else "stick" if abs(slide) <= tol else
                    "slide+" if slide > 0 else "slide-")
@@ -182,7 +185,7 @@ def open_loop(plant: Any, problem: Problem, v_c: Array) -> OpenLoop:
     v = (p1 - p0) / (t1 - t0)
     vcn = float(np.linalg.norm(v_c))
     modes_e = engine_modes(problem, mid, v, vcn) if np.all(np.isfinite(v)) else ["?"] * len(problem.contacts)
-    pred = synth.predict(synth.contact_state(problem, mid), v_c)
+    pred = predict(contact_state(problem, mid), v_c)
     branches = [list(sol.modes) for sol in pred.solutions]
     if not pred.solutions or not np.all(np.isfinite(v)):
         note = ("the engine's state is not finite" if not np.all(np.isfinite(v)) else
@@ -253,5 +256,5 @@ def crosscheck(problem: Problem, method: str = "closed-form", mode: str = "open"
     out = CrossCheck(problem, method, engine, ver, settings.to_dict(), ol)
     if mode == "closed":
         out.closed_loop = run_problem(plant, problem, method, uncertainty=uncertainty)
-        out.synth_reached_goal = synth.simulate(problem, method, uncertainty=uncertainty).reached_goal
+        out.synth_reached_goal = simulate(problem, method, uncertainty=uncertainty).reached_goal
     return out

@@ -44,6 +44,7 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain
 from synth.engines import EngineError
 from synth.engines.convex import piece_of_edge, reflex_vertices
 from synth.engines.world import World
+from synth.model.kinds import kind
 from synth.model.problem import ContactSpec, Pose
 
 Array = NDArray[np.float64]
@@ -105,7 +106,7 @@ def geometry_friction(world: World) -> dict[tuple[str, int, int], float]:
     nm = len(world.mobile_polygon)
     for c in world.contacts:
         nf = len(world.fixed_polygons[c.fixed])
-        if c.type == "B":
+        if kind(c.type).mobile_feature == "vertex":  # type B
             put(("mobile-corner", c.mobile_index, 0), c)
             put(("fixed-piece", c.fixed, piece_of_edge(fixed[c.fixed], c.fixed_index, nf)), c)
         else:

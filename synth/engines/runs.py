@@ -28,14 +28,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import synth
-
 # synth's internal names used by the engines package (here and in sweep.py), for the lead's moves:
 from synth.analysis.simulation import penetration_depth
 from synth.analysis.task import SUCCESS_REASON, Task, free_velocity
+from synth.commands.closed_form import closed_form_command
+from synth.commands.synthesize import synthesize
 from synth.engines.plant import Plant
 from synth.engines.settings import EngineSettings, derive_settings, time_scale
 from synth.engines.world import World, world_of
+from synth.errors import IllPosedError, InfeasibleError, SolverError, SynthError
+from synth.geometry.contact import contact_geometry
+from synth.geometry.detect import detect_contacts
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
 
 Array = NDArray[np.float64]
@@ -121,11 +124,11 @@ def command_at(model: Problem, method: str, pose: Pose, uncertainty: Uncertainty
     """The command synth computes for ``model`` at ``pose``: the closed form, or the QP (robust over
     ``uncertainty`` when given, else nominal, as :func:`synth.simulate` does)."""
     if method == "closed-form":
-        return np.asarray(synth.closed_form_command(model, pose=pose, predict=False).v_c, dtype=float)
+        return np.asarray(closed_form_command(model, pose=pose, predict=False).v_c, dtype=float)
     if uncertainty is None:
-        return np.asarray(synth.synthesize(model, pose=pose, nominal=True, predict=False).v_c, dtype=float)
+        return np.asarray(synthesize(model, pose=pose, nominal=True, predict=False).v_c, dtype=float)
     robust = replace(model, uncertainty=uncertainty)
-    return np.asarray(synth.synthesize(robust, pose=pose, predict=False).v_c, dtype=float)
+    return np.asarray(synthesize(robust, pose=pose, predict=False).v_c, dtype=float)
 
 
 def detection_tol(world: Problem, penetration: float, held: bool = True) -> float:
@@ -140,12 +143,12 @@ def detect(world: Problem, pose: Pose, held: Collection[Key] = (), penetration: 
     contacts made before) within the keeping tolerance, the others within the making one (``penetration``: the
     depth at ``pose``, computed when not given)."""
     pen = penetration_depth(world, pose) if penetration is None else penetration
-    found = synth.detect_contacts(world.mobile, world.fixed, pose, detection_tol(world, pen), world.mu, world.rho)
+    found = detect_contacts(world.mobile, world.fixed, pose, detection_tol(world, pen), world.mu, world.rho)
     make = detection_tol(world, pen, held=False)
     out = []
     for c in found:
         if c.key() not in held:
-            g = synth.contact_geometry(world, c, pose)
+            g = contact_geometry(world, c, pose)
             if not (abs(g.gap) <= make and g.inside_edge(make)):
                 continue
         out.append(c)
@@ -247,7 +250,7 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
         try:
             u = np.asarray(v_c, dtype=float) if method == "constant" else command_at(model, method, pose,
                                                                                       uncertainty)
-        except (synth.IllPosedError, synth.InfeasibleError, synth.SolverError) as exc:
+        except (IllPosedError, InfeasibleError, SolverError) as exc:
             reason, message = "ill-posed", f"no command at control step {i}: {exc}"
             break
         plant.set_command(u)
@@ -393,7 +396,7 @@ def run_task(plant: Plant, task: Task, method: str = "closed-form", *, world: Ta
                 run = run_problem(plant, model, method, world=here, dt=dt, goal_tol=tol_k,
                                   uncertainty=uncertainty if method == "qp" else None,
                                   stop_on_contact=step.until == "contact", reset=False, held=held)
-        except synth.SynthError as exc:
+        except SynthError as exc:
             out.steps.append(EngineTaskStep(k, step.name, False, "ill-posed", str(exc), None, names))
             break
         ok = run.reason == SUCCESS_REASON[step.until]

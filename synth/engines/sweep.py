@@ -1,11 +1,11 @@
 """``synth sweep ... --plant mujoco``: the Monte Carlo sweep's plants also run in an engine.
 
 Every sample of :func:`synth.analysis.sweep.sweep` draws one perturbed world (:mod:`synth.analysis.plant`: the same
-perturbation sets, the same seeds). With ``plant="mujoco"`` (or ``"drake"``) each method runs twice in that world:
-on synth's rigid model (the rows of method ``closed-form``, ``qp``) and in the engine model of the same perturbed
-polygons, friction and start (rows of method ``closed-form@mujoco``, ``qp@mujoco``, with ``plant = "mujoco"``), with
-the same controller (commands from the nominal model at the measured pose), goal tolerance and success rules. The
-success tables of the two plants then stand side by side (:func:`side_by_side`).
+perturbation sets, the same seeds). With ``plant=engine_plant("mujoco")`` (or ``"drake"``) each method runs twice
+in that world: on synth's rigid model (the rows of method ``closed-form``, ``qp``) and in the engine model of the same
+perturbed polygons, friction and start (rows of method ``closed-form@mujoco``, ``qp@mujoco``, with
+``plant = "mujoco"``), with the same controller (commands from the nominal model at the measured pose), goal
+tolerance and success rules. The success tables of the two plants then stand side by side (:func:`side_by_side`).
 
 Engine rows have ``min_normal_force`` NaN (the engine's contact forces are not synth's ``lam_n``).
 """
@@ -13,12 +13,13 @@ Engine rows have ``min_normal_force`` NaN (the engine's contact forces are not s
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
-import synth
 from synth.analysis.task import Task  # internal
 from synth.engines.runs import make_plant, run_problem, run_task, task_world
 from synth.engines.world import world_of
+from synth.errors import SynthError
 from synth.model.problem import Problem
 
 #: The plants a sweep accepts: synth's rigid model, and the engines.
@@ -40,6 +41,30 @@ def check_plant(plant: str) -> str:
 def engine_method(method: str, plant: str) -> str:
     """The method label of an engine row: ``"closed-form@mujoco"``."""
     return f"{method}@{plant}"
+
+
+@dataclass(frozen=True)
+class EnginePlant:
+    """An engine as the sweep's second plant (:class:`synth.analysis.records.SecondPlant`); picklable."""
+
+    name: str
+
+    def labels(self, methods: tuple[str, ...]) -> tuple[str, ...]:
+        """The engine rows' method labels (``"qp@mujoco"``)."""
+        return tuple(engine_method(m, self.name) for m in methods)
+
+    def rows(self, source: Problem | Task, plant: Problem | Task, goal_offsets: tuple[float, ...],
+             methods: tuple[str, ...], row0: dict[str, Any], dt: float | None,
+             goal_slack: float) -> list[dict[str, Any]]:
+        """:func:`engine_rows` in this engine."""
+        return engine_rows(source, plant, goal_offsets, methods, self.name, row0, dt, goal_slack)
+
+
+def engine_plant(plant: str) -> EnginePlant | None:
+    """The ``plant=`` of :func:`synth.analysis.sweep.sweep` for a plant's name: None for ``"rigid"`` (synth's model
+    only), an :class:`EnginePlant` for an installed engine (errors of :func:`check_plant`)."""
+    check_plant(plant)
+    return None if plant == "rigid" else EnginePlant(plant)
 
 
 def engine_rows(source: Problem | Task, plant_world: Problem | Task, goal_offsets: tuple[float, ...],
@@ -80,7 +105,7 @@ def engine_rows(source: Problem | Task, plant_world: Problem | Task, goal_offset
                             "control_steps": run.control_steps, "final_error": run.final_error,
                             "min_normal_force": math.nan, "max_penetration": run.max_penetration,
                             "engine_steps": run.engine_steps, "wall_time": run.wall_time})
-        except synth.SynthError as exc:
+        except SynthError as exc:
             row.update({"success": 0, "reason": "engine-error", "message": str(exc)})
         rows.append(row)
     return rows

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from synth.engines import EngineError
 from synth.engines.convex import convex_pieces, piece_of_edge, pieces_of_vertex
 from synth.engines.settings import EngineSettings, derive_settings, time_scale
+from synth.model.kinds import kind
 from synth.model.problem import ContactSpec, Problem
 
 Array = NDArray[np.float64]
@@ -104,7 +105,7 @@ def _friction(problem: Problem, contacts: Sequence[ContactSpec], mobile: list[li
     for c in contacts:
         fpieces = fixed[c.fixed]
         nf = problem.fixed[c.fixed].n
-        if c.type == "B":
+        if kind(c.type).mobile_feature == "vertex":  # type B
             ms = pieces_of_vertex(mobile, c.mobile_index)
             fs = [piece_of_edge(fpieces, c.fixed_index, nf)]
         else:

@@ -20,7 +20,7 @@ sticking contact the QP aims at the cone's axis ``n'``, where Prop. 6 pushes alo
 which leaves no friction margin.)
 
 The single-scenario QP at control rate is in :mod:`synth.commands.qp.nominal`; solving and checking any of
-them is :mod:`synth.commands.qp.solve`.
+them is :mod:`synth.commands.qp.backends` (with the check of :mod:`synth.commands.qp.kkt`).
 """
 
 from __future__ import annotations
@@ -34,12 +34,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from synth.commands.result import PRESS_TOL, SLIDING_SENSE
+from synth._types import Array
+from synth.commands.result import PRESS_TOL
 from synth.errors import IllPosedError
 from synth.geometry import vec3
+from synth.geometry.desired import SLIDING_SENSE
 from synth.geometry.state import ContactState
 
-Array = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class Column:
@@ -116,7 +117,7 @@ def reaction_columns(state: ContactState, modes: tuple[str, ...]) -> tuple[Array
     Sliding contact ``k`` with sense ``sigma``: one column ``n'_k - sigma mu_k v_f_k``.
     Sticking contact: columns ``n'_k`` and ``v_f_k``.
     """
-    cols, meta = reaction_columns_t(state, modes)
+    cols, meta = reaction_columns_floats(state, modes)
     return np.array(cols).T, meta
 
 
@@ -129,7 +130,7 @@ def force_targets(state: ContactState, modes: tuple[str, ...], push: float,
     contacts is ``lam*_k = s beta_k / (|d_k| |sum_j beta_j d_hat_j|)``; tangential forces of
     sticking contacts get target 0.
     """
-    cols, meta = reaction_columns_t(state, modes)
+    cols, meta = reaction_columns_floats(state, modes)
     ds = [c for c, (_, kind) in zip(cols, meta, strict=True) if kind == "n"]  # the normal columns are the d_k
     return np.array(target_split(ds, [vec3.norm(d) for d in ds], state.W_rows, push, beta, meta))
 
@@ -298,7 +299,6 @@ def _layout(modes: tuple[str, ...], S: int) -> _Layout:
         tuple(Column(s, k, kind, 3 + s * m + j) for s in range(S) for j, (k, kind) in enumerate(kinds)))
 
 
-WRows = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
 def check_presses(k: int, mode: str, n_W_d: float, scale: float = 1.0) -> None:
@@ -355,7 +355,7 @@ def force_columns(modes: tuple[str, ...]) -> list[tuple[int, str]]:
     return [(k, kind) for k, mo in enumerate(modes) for kind in (("n", "t") if SLIDING_SENSE[mo] == 0 else ("n",))]
 
 
-def reaction_columns_t(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
+def reaction_columns_floats(state: ContactState, modes: tuple[str, ...]) -> tuple[list[tuple[float, float, float]],
                                                                            list[tuple[int, str]]]:
     """:func:`reaction_columns` as plain-float 3-tuples."""
     cols: list[tuple[float, float, float]] = []

@@ -15,10 +15,10 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from synth._types import Array
 from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
-from synth.checks import check_number
+from synth.commands.qp.backends import solve_qp, stacked
 from synth.commands.qp.build import (
     CommandQP,
     build_command_qp,
@@ -28,19 +28,14 @@ from synth.commands.qp.build import (
     force_targets,
     reaction_columns,
 )
-from synth.commands.qp.nominal import build_nominal_qp_t, nominal_parts
-from synth.commands.qp.solve import solve_daqp, solve_qp
-from synth.commands.result import SLIDING_SENSE, Command, SolverInfo, desired_modes, desired_velocity_t
-from synth.errors import IllPosedError, InfeasibleError, InputError, SolverError
+from synth.commands.qp.nominal import build_nominal_qp_floats, nominal_parts
+from synth.commands.result import Command, SolverInfo
+from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
 from synth.geometry import vec3
-from synth.geometry.state import ContactState, contact_state
-from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty
-
-Array = NDArray[np.float64]
-
-#: The objectives of :func:`synthesize`.
-OBJECTIVES = ("tracking", "max-margin")
+from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
+from synth.geometry.state import ContactState
+from synth.model.problem import Uncertainty
 
 
 def _fibonacci_sphere(n: int) -> Array:
@@ -152,7 +147,7 @@ def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[
     """Desired motion ``v_t`` (Props. 5 and 7) and modes."""
     pose = state.pose
     g0, g1, g2 = p2.tolist() if type(p2) is np.ndarray else (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_tt = desired_velocity_t(state.contacts, (pose.x, pose.y, state.rho * pose.phi), (g0, g1, g2), speed, tol=tol)
+    v_tt = desired_velocity_floats(state.contacts, (pose.x, pose.y, state.rho * pose.phi), (g0, g1, g2), speed, tol=tol)
     return v_tt, desired_modes(state.contacts, v_tt)
 
 
@@ -197,13 +192,14 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
     iv = 1.0 / v
     vtn = (v_tt[0] * iv, v_tt[1] * iv, v_tt[2] * iv)
     Wn = tuple((r[0] * b, r[1] * b, r[2] * b) for r in state.W_rows)  # B^-1 in normalized units
-    if solver is None or solver == "daqp":
+    fast = stacked(solver)  # a backend that takes the stacked arrays (daqp) gets them straight from the lists
+    if fast is not None:
         pa = nominal_parts(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                            W_rows=Wn)  # type: ignore[arg-type]
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
-        _, xl, info = solve_daqp(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
+        _, xl, info = fast(P, q, C, bu, bl, sense, mi, scale, 1e-6, pa, PCq, True)
     else:
-        qp = build_nominal_qp_t(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
+        qp = build_nominal_qp_floats(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                                 W_rows=Wn)  # type: ignore[arg-type]
         x, info = solve_qp(qp, solver)
         xl = None if x is None else x.tolist()
@@ -384,10 +380,21 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
     extra_G = np.zeros((0, 3))
     extra_h = np.zeros(0)
-    if use_margin:
+    if use_margin or robust:
+        # the push budget |B^-1 g_nominal| <= push: a robust command may shift the forces, not grow them without
+        # bound to cover a large set (which would run the nominal plant far faster than v_t)
         Gnom, _ = reaction_columns(su.states[0], su.modes)
         W: Array = np.asarray(np.linalg.inv(state.damping), dtype=float)
         extra_G, extra_h = _push_budget(W, Gnom, push)
+        if robust and K == 1:
+            # and the command itself: |v_c - v_t| <= push (the closed form's |v_f| = push), so that covering a large
+            # set cannot buy the margins with a command, and a motion at the nominal plant, far beyond v_t (two
+            # contacts already hold the nominal motion at v_t while they maximize the margin; a second 400-row
+            # budget there makes the active set degenerate)
+            cG = np.zeros((_SPHERE.shape[0], extra_G.shape[1]))
+            cG[:, :3] = _SPHERE
+            extra_G = np.vstack([extra_G, cG])
+            extra_h = np.concatenate([extra_h, push + _SPHERE @ su.v_t])
     check = use_margin and (check_outcome or require_unique)
     bad: list[tuple[Scenario, list[list[str]]]] = []
     x: Array | None = None
@@ -453,74 +460,3 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
     return cmd
 
 
-def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = False,
-               maximize_margin: bool | None = None,
-               pose: Pose | None = None, contacts: tuple[ContactSpec, ...] | None = None, force_weight: float = 0.1,
-               force_margin: float = 0.2, slide_margin: float = 0.2, predict: bool = True,
-               require_unique: bool = True, objective: str = "tracking") -> Command:
-    """The QP command for ``problem`` at ``pose`` (default: the start).
-
-    Parameters
-    ----------
-    problem : Problem
-        The problem (contacts, damping, command, uncertainty).
-    solver : str, optional
-        qpsolvers backend name (default ``"daqp"``).
-    nominal : bool
-        Ignore ``[uncertainty]``.
-    maximize_margin : bool or None
-        Choose the force split and push to maximize the smallest normal force and exclude jamming
-        (two contacts). ``None`` (default): on for two contacts under uncertainty, and for two
-        nominal contacts whose plain command has an ambiguous forward outcome (it could also jam);
-        ``False``: never (the plain QP, equal to the closed form for ``B = b I``).
-    force_weight : float
-        Weight of the force targets against velocity tracking.
-    force_margin : float
-        Under uncertainty, minimum normal force as a fraction of its target.
-    slide_margin : float
-        Under uncertainty, minimum sliding speed in the intended sense as a fraction of the nominal one.
-    require_unique : bool
-        With margin maximization, raise when the forward outcome cannot be made unique.
-    pose : Pose, optional
-        Configuration (default: the start).
-    contacts : tuple of ContactSpec, optional
-        Contacts to maintain (default: the problem's).
-    predict : bool
-        Attach the forward-model outcome.
-    objective : {"tracking", "max-margin"}
-        ``"tracking"`` (default): the QP above, which follows the desired motion and meets its margins.
-        ``"max-margin"``: the command with the largest certified uncertainty scale within the push budget
-        (:func:`synth.commands.max_margin.max_margin_command`; slower: seconds), over ``[uncertainty]`` or the
-        default set.
-
-    Returns
-    -------
-    Command
-        ``method == "qp"`` (``"max-margin"`` for that objective), with the solver's status and residuals
-        and the forward prediction.
-
-    Raises
-    ------
-    IllPosedError, InfeasibleError, SolverError
-    """
-    if objective not in OBJECTIVES:
-        raise InputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    state = contact_state(problem, pose, contacts)
-    check_number(force_weight, "force_weight", 0.0, lo_open=True)
-    check_number(force_margin, "force_margin", 0.0, 1.0, why="a fraction of the target normal force")
-    check_number(slide_margin, "slide_margin", 0.0, 1.0, why="a fraction of the nominal sliding speed")
-    if not 1 <= len(state.contacts) <= 2:
-        raise IllPosedError(f"{problem.path}: the synthesizer needs one or two contacts, this situation has "
-                            f"{len(state.contacts)}")
-    c = problem.command
-    if objective == "max-margin":
-        from synth.commands.max_margin import max_margin_command
-
-        return max_margin_command(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
-                                  uncertainty=None if nominal else problem.uncertainty, size=problem.size,
-                                  solver=solver, tol=problem.tol, predict_outcome=predict)
-    return synthesize_from_state(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
-                                 uncertainty=None if nominal else problem.uncertainty, solver=solver,
-                                 maximize_margin=maximize_margin, force_weight=force_weight,
-                                 force_margin=force_margin, slide_margin=slide_margin, tol=problem.tol,
-                                 predict=predict, require_unique=require_unique)
