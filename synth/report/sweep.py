@@ -136,9 +136,13 @@ def plot_set_scales(res: SweepResult, path: str | Path | None = None) -> Any:
 
 
 def _failed_examples(res: SweepResult, n: int = 3) -> list[tuple[str, dict[str, Any]]]:
-    """Up to ``n`` failed runs to draw, those where only that method failed first, then the others."""
+    """Up to ``n`` failed runs to draw, those where only that method failed first, then the others. Only runs on
+    synth's rigid model are drawn (they are replayed); an engine's rows (``"qp@mujoco"``) are not."""
+    from synth.analysis.sweep import METHODS
+
     ok = {(int(r["sample"]), r["method"]): int(r["success"]) for r in res.rows}
-    fails = [r for r in res.rows if not int(r["success"]) and r.get("reason") != "invalid-plant"]
+    fails = [r for r in res.rows if not int(r["success"]) and r.get("reason") != "invalid-plant"
+             and r["method"] in METHODS]
 
     def only(r: dict[str, Any]) -> bool:
         return all(ok.get((int(r["sample"]), m), 0) for m in res.methods if m != r["method"])
@@ -150,7 +154,7 @@ def _failed_examples(res: SweepResult, n: int = 3) -> list[tuple[str, dict[str, 
 def sweep_report(res: SweepResult) -> str:
     """The self-contained HTML page of a sweep: success against scale, reasons, the paired table with McNemar
     p-values, the set-scale distribution and three failed runs drawn."""
-    from synth.analysis.sweep import replay, sample_specs
+    from synth.analysis.sweep import METHODS, replay, sample_specs
     from synth.model.task import Task
     from synth.report.document import Block, Cell, Figure, Figures, Heading, Para, Table
     from synth.report.format import num
@@ -207,8 +211,9 @@ def sweep_report(res: SweepResult) -> str:
                                "synthesized for (1: the whole set; 0: the nominal QP)")])]
     examples = _failed_examples(res)
     figs = []
+    rigid = tuple(m for m in res.methods if m in METHODS)  # an engine's rows are not replayed (_failed_examples)
     specs = {sp.index: sp for sp in sample_specs(res.source, res.samples, seed=res.seed, scales=res.scales,
-                                                 start_error=res.start_error, methods=res.methods, dt=res.dt)}
+                                                 start_error=res.start_error, methods=rigid, dt=res.dt)}
     for m, r in examples:
         try:
             ps, run = replay(specs[int(r["sample"])], m)

@@ -74,3 +74,19 @@ def test_the_set_scale_picture_counts_every_robust_step(written):
     total = sum(int(p.get_height()) for p in ax.patches)
     assert total == sum(int(r.get("robust_steps", 0)) for r in res.rows)
     assert "fraction of the uncertainty set" in ax.get_xlabel() and ax.get_legend() is not None
+
+
+@pytest.mark.slow
+def test_a_sweep_with_engine_rows_writes_its_report_drawing_only_rigid_runs(written, tmp_path):
+    """With an engine's rows beside the rigid ones (--plant mujoco), failed engine runs are not replayed on synth's
+    rigid model: the report is written and draws failed rigid runs only."""
+    from dataclasses import replace
+
+    res, _, _ = written
+    engine_rows = [dict(r, method=f"{r['method']}@mujoco", plant="mujoco", success=0, reason="jammed",
+                        message="stopped") for r in res.rows]
+    both = replace(res, rows=res.rows + engine_rows, methods=res.methods + tuple(f"{m}@mujoco" for m in res.methods))
+    ex = _failed_examples(both, n=100)
+    assert ex and all("@" not in m for m, _ in ex)
+    page = Path(write_sweep(both, tmp_path)["report"]).read_text()
+    assert "Paired: closed-form against closed-form@mujoco" in page
