@@ -181,9 +181,9 @@ def test_pulling_away_loses_the_contact() -> None:
 def test_the_chamfer_task_runs_end_to_end_in_mujoco(method: str) -> None:
     """The five steps of the chamfered peg-in-hole task succeed in MuJoCo as in synth's simulator, each ending
     where synth's does to within 1 % of the size."""
-    from synth.io.task_file import load_task
     from synth.analysis.task import run_task as rigid_run_task
     from synth.engines.runs import make_plant, run_task, task_world
+    from synth.io.task_file import load_task
 
     t = load_task(ROOT / "tasks" / "peg-in-hole-chamfer.toml")
     r = run_task(make_plant("mujoco", task_world(t)), t, method, uncertainty=t.uncertainty if method == "qp" else None)
