@@ -9,7 +9,7 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 - the referee: :func:`contact_state`, :func:`predict`;
 - commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`, and :class:`Controller` (the
   command at a measured pose, at servo rate);
-- execution: :func:`simulate`.
+- execution: :func:`simulate`; on a physics engine (MuJoCo, Drake; optional extras): :func:`crosscheck`.
 """
 
 from typing import TYPE_CHECKING, Any
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from synth.commands.controller import Controller
     from synth.commands.result import Command, SolverInfo
     from synth.commands.synthesize import synthesize
+    from synth.engines.crosscheck import crosscheck
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
     from synth.forward import predict
     from synth.forward.results import Prediction, Solution
@@ -66,6 +67,7 @@ _LAZY = {
     "contact_geometries": "geometry.contact",
     "contact_geometry": "geometry.contact",
     "contact_state": "geometry.state",
+    "crosscheck": "engines.crosscheck",
     "detect_contacts": "geometry.detect",
     "load_problem": "io.problem_file",
     "make_problem": "io.problem_file",
@@ -122,6 +124,7 @@ __all__ = [
     "contact_geometries",
     "contact_geometry",
     "contact_state",
+    "crosscheck",
     "detect_contacts",
     "load_problem",
     "make_problem",
