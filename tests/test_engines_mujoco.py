@@ -168,6 +168,23 @@ def test_closed_loop_reaches_the_goal_in_contact() -> None:
     assert c.max_penetration < 1e-4 * p.size
 
 
+@pytest.mark.slow
+def test_a_robust_engine_run_degrades_rather_than_refusing() -> None:
+    """Two contacts and a set the robust QP cannot meet (the rigid twin is in tests/commands/test_degrade.py): the
+    engine's closed loop used to stop 'ill-posed' at control step 0; it now runs through synth.Controller, covers
+    the largest fraction of the set it can, and reaches the goal in MuJoCo."""
+    from dataclasses import replace
+
+    from synth.model.problem import Uncertainty
+
+    p = load_problem(PROBLEMS / "peg-in-hole-two-contacts.toml")
+    huge = Uncertainty((0.05, 1.5), 0.2, 0.05)
+    with pytest.raises(synth.SynthError):
+        synth.synthesize(replace(p, uncertainty=huge))
+    r = run_problem(MujocoPlant(world_of(p)), p, "qp", uncertainty=huge)
+    assert r.reason == "goal", r.message
+
+
 def test_pulling_away_loses_the_contact() -> None:
     """A constant command off the table: the run stops with lost-contact, naming both corners."""
     p = load_problem(PROBLEMS / "box-on-table.toml")

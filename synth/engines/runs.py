@@ -2,7 +2,7 @@
 
 This is :func:`synth.simulate` with an engine as the plant. At every control period the pose is read from the
 engine, the contacts there are detected in the plant's geometry, synth computes its command at that pose
-from the controller's model (:func:`synth.closed_form_command` or :func:`synth.synthesize`), and the engine
+from the controller's model (a :class:`synth.Controller`, as :func:`synth.simulate`), and the engine
 runs the period under the damping controller with that command. Between control instants the engine is
 stepped in chunks short enough (at most half the goal tolerance travelled per chunk) to stop at the goal and,
 with ``stop_on_contact``, at the impact of a new contact, as :func:`synth.simulate` does (it shortens its step
@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Collection
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -31,8 +31,7 @@ from numpy.typing import NDArray
 # synth's internal names used by the engines package (here and in sweep.py), for the lead's moves:
 from synth.analysis.simulation import penetration_depth
 from synth.analysis.task import SUCCESS_REASON, Task, free_velocity
-from synth.commands.closed_form import closed_form_command
-from synth.commands.synthesize import synthesize
+from synth.commands.controller import Controller
 from synth.engines.plant import Plant
 from synth.engines.settings import EngineSettings, derive_settings, time_scale
 from synth.engines.world import World, world_of
@@ -120,15 +119,17 @@ def make_plant(engine: str, world: World, label: str = "synth") -> Plant:
     return plant
 
 
-def command_at(model: Problem, method: str, pose: Pose, uncertainty: Uncertainty | None = None) -> Array:
-    """The command synth computes for ``model`` at ``pose``: the closed form, or the QP (robust over
-    ``uncertainty`` when given, else nominal, as :func:`synth.simulate` does)."""
+def controller_for(model: Problem, method: str, uncertainty: Uncertainty | None = None) -> Controller:
+    """The :class:`synth.Controller` of a run of ``model``: the closed form, or the QP (robust over ``uncertainty``
+    with graceful degradation when given, else nominal), as :func:`synth.simulate` computes its commands."""
     if method == "closed-form":
-        return np.asarray(closed_form_command(model, pose=pose, predict=False).v_c, dtype=float)
-    if uncertainty is None:
-        return np.asarray(synthesize(model, pose=pose, nominal=True, predict=False).v_c, dtype=float)
-    robust = replace(model, uncertainty=uncertainty)
-    return np.asarray(synthesize(robust, pose=pose, predict=False).v_c, dtype=float)
+        return Controller(model, "closed-form")
+    return Controller(model, "qp", robust=uncertainty is not None, uncertainty=uncertainty)
+
+
+def command_at(model: Problem, method: str, pose: Pose, uncertainty: Uncertainty | None = None) -> Array:
+    """The command synth computes for ``model`` at ``pose`` (one call of :func:`controller_for`'s controller)."""
+    return np.asarray(controller_for(model, method, uncertainty).command(pose, predict=False).v_c, dtype=float)
 
 
 def detection_tol(world: Problem, penetration: float, held: bool = True) -> float:
@@ -235,6 +236,9 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
         made.update(c.key() for c in found)
         return ("contact", f"new contact(s) {', '.join(new)} at control step {i}", ())
 
+    # one controller per run, as synth.simulate: the robust QP degrades (the largest fraction of the set that can
+    # be met, the previous step's fraction as a hint) instead of refusing
+    ctl = None if method == "constant" else controller_for(model, method, uncertainty)
     done = False
     for i in range(max_steps):  # noqa: B007 - i is read by contacts_event
         err = float(np.linalg.norm(p2 - p))
@@ -248,8 +252,8 @@ def run_problem(plant: Plant, model: Problem, method: str = "closed-form", *, wo
             reason, message, lost = ev
             break
         try:
-            u = np.asarray(v_c, dtype=float) if method == "constant" else command_at(model, method, pose,
-                                                                                      uncertainty)
+            u = (np.asarray(v_c, dtype=float) if ctl is None
+                 else np.asarray(ctl.command(pose, predict=False).v_c, dtype=float))
         except (IllPosedError, InfeasibleError, SolverError) as exc:
             reason, message = "ill-posed", f"no command at control step {i}: {exc}"
             break
@@ -409,4 +413,4 @@ def run_task(plant: Plant, task: Task, method: str = "closed-form", *, world: Ta
 
 
 __all__ = ["ENGINE_CONTACT_TOL", "EngineRun", "EngineTaskRun", "EngineTaskStep", "command_at", "contact_label",
-           "detect", "make_plant", "run_problem", "run_task", "task_settings", "task_world"]
+           "controller_for", "detect", "make_plant", "run_problem", "run_task", "task_settings", "task_world"]
