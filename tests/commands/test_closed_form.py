@@ -14,7 +14,7 @@ from synth.forward import predict
 from synth.geometry.desired import desired_velocity
 from synth.geometry.state import contact_state
 
-from ..strategies import SETTINGS, box_problem, rot, scenarios
+from ..strategies import SETTINGS, box_problem, fd_velocity, material_point, rot, scenarios
 
 TABLE = [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]
 
@@ -51,6 +51,19 @@ def test_slide_goal_gives_pure_sliding():
     assert np.allclose(v_t, 2.0 * st.contacts[0].t_s, atol=1e-12)
 
 
+def _assert_modes_are_the_sliding_senses(pr, st, cmd):
+    """Each desired mode is the sense of the contact point's sliding under v_t, from the rigid motion itself
+    (finite differences of the material point's track along the physical tangent t = (n_y, -n_x))."""
+    p = pr.p1
+    for g, mode in zip(st.contacts, cmd.desired_modes, strict=True):
+        slip = float(fd_velocity(material_point(pr, g.c, p), p, cmd.v_t) @ g.t)
+        scale = float(np.linalg.norm(cmd.v_t) * np.linalg.norm(g.v_f))
+        if mode == "stick":
+            assert abs(slip) <= 1e-6 * scale, (mode, slip)
+        else:
+            assert (slip > 0) == (mode == "slide+") or abs(slip) <= 1e-6 * scale, (mode, slip)
+
+
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=1))
 def test_one_contact_command_moves_forward_model_at_v_t(sc):
@@ -68,6 +81,11 @@ def test_one_contact_command_moves_forward_model_at_v_t(sc):
     assert math.isclose(float(np.linalg.norm(cmd.v_f)), pr.command.push, rel_tol=1e-12)
     wanted = [s for s in cmd.predicted.solutions if np.allclose(s.v_o, cmd.v_t, atol=1e-9)]
     assert cmd.desired_modes[0] == "stick" or wanted, cmd.predicted
+    _assert_modes_are_the_sliding_senses(pr, st, cmd)
+    if cmd.desired_modes[0] != "stick":
+        # the solution moving at v_t is the one in the desired modes, and it is the only outcome
+        assert all(tuple(s.modes) == cmd.desired_modes for s in wanted), cmd.predicted
+        assert cmd.predicted.status == "unique" and len(cmd.predicted.solutions) == 1, cmd.predicted
 
 
 @pytest.mark.slow
@@ -85,10 +103,13 @@ def test_two_contact_command_moves_forward_model_along_c_edge(sc):
     for g in st.contacts:
         assert abs(g.n_prime @ cmd.v_t) <= 1e-9 * np.linalg.norm(g.n_prime)
     assume(all(m != "stick" for m in cmd.desired_modes))
+    _assert_modes_are_the_sliding_senses(pr, st, cmd)
     sols = [s for s in cmd.predicted.solutions if tuple(s.modes) == cmd.desired_modes]
-    # The intended sliding solution exists whenever both contacts keep a positive normal force.
-    if sols:
-        assert np.allclose(sols[0].v_o, cmd.v_t, atol=1e-8)
+    # The intended sliding solution always exists: with B = b I the contact forces that hold v_o = v_t are
+    # lam_k = b push beta_k / (|d_k| |beta_i e_i + beta_j e_j|) > 0 along the chosen cone edges d_k.
+    assert sols, cmd.predicted
+    assert np.allclose(sols[0].v_o, cmd.v_t, atol=1e-8)
+    assert all(lam > 0 for lam in sols[0].lam_n), sols[0]
 
 
 def test_printed_cone_changes_the_motion_when_n_q_nonzero():

@@ -299,3 +299,71 @@ def test_gap_and_normal_is_the_exact_gap_and_its_gradient(sc, dx, dy, dphi):
         gap, n_prime = gap_and_normal(p, spec, pose.x, pose.y, pose.phi)
         assert abs(gap - exact_gap(p, spec, pt)) <= 1e-9 * p.size
         assert np.allclose(n_prime, contact_geometry(p, spec, pose).n_prime, atol=1e-12)
+
+
+@settings(**SETTINGS)
+@given(one_contact() | scenarios(n_contacts=1, kinds=["A"]), st.tuples(*[st.floats(-0.3, 0.3)] * 3).map(np.array))
+def test_plain_float_scalars_are_the_numpy_geometry(sc: Scenario, dp: np.ndarray) -> None:
+    """ContactScalars (the hot paths' plain floats) equal the numpy geometry field by field, on and off the
+    C-face, both as built by contact_geometry and as recomputed for a modified ContactGeometry; n_q and v_q
+    are the torques of unit normal and tangential forces at c (first principles)."""
+    from dataclasses import replace
+
+    (spec,) = sc.specs
+    pose = sc.problem.start.from_generalized(sc.p + dp, sc.problem.rho)
+    g = contact_geometry(sc.problem, spec, pose)
+    p = np.array([pose.x, pose.y])
+    t = np.array([g.n[1], -g.n[0]])
+    assert g.n_q == pytest.approx(cross2(g.c - p, g.n), abs=1e-12)
+    assert g.v_q == pytest.approx(cross2(g.c - p, t), abs=1e-12)
+    for geo, mu, rho in ((g, g.mu, g.rho), (replace(g, mu=0.7, rho=2.5), 0.7, 2.5)):
+        s = geo.scalars
+        assert all(type(x) is float for x in s)
+        assert s == pytest.approx((geo.n[0], geo.n[1], geo.r[0], geo.r[1], geo.c[0], geo.c[1], rho, mu,
+                                   geo.n_q, geo.v_q), abs=1e-15)
+        np.testing.assert_allclose(s.n_prime, geo.n_prime, atol=1e-15)
+        np.testing.assert_allclose(s.v_f, geo.v_f, atol=1e-15)
+        np.testing.assert_allclose(s.t_r, geo.t_r, atol=1e-15)
+
+
+def _box_at_table_x(xw: float):
+    """The 1 x 0.5 box's corner 0 on the table's top edge (length 10, from x = 5 to x = -5) at x = ``xw``,
+    and that contact's geometry."""
+    pr = make_problem({
+        "mu": 0.3, "mobile": {"vertices": [[-0.5, -0.25], [0.5, -0.25], [0.5, 0.25], [-0.5, 0.25]]},
+        "fixed": [{"vertices": [[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]]}],
+        "start": {"x": 0.0, "y": 0.25, "phi": 0.0}, "goal": {"x": 1.0, "y": 0.25, "phi": 0.0},
+        "contacts": [{"type": "B", "mobile_vertex": 0, "fixed": 0, "fixed_edge": 2}]})
+    from synth.model.problem import Pose
+
+    return contact_geometry(pr, pr.contacts[0], Pose(xw + 0.5, 0.25, 0.0))
+
+
+@pytest.mark.parametrize("d", [0.01, 0.2])
+def test_edge_slack_is_a_length_on_both_sides_of_the_threshold(d: float) -> None:
+    """A contact point a distance d [length] past either end of a length-10 edge is inside the edge with a slack
+    tol slightly above d and outside with tol slightly below d; the edge parameter is 1 + d/10 (or -d/10)."""
+    for xw, param in ((-5.0 - d, 1.0 + d / 10), (5.0 + d, -d / 10)):
+        g = _box_at_table_x(xw)
+        assert g.edge_length == pytest.approx(10.0) and g.edge_param == pytest.approx(param, abs=1e-12)
+        assert g.inside_edge(1.05 * d)
+        assert not g.inside_edge(0.95 * d)
+        assert not g.inside_edge(0.0)
+    mid = _box_at_table_x(1.0)
+    assert mid.edge_param == pytest.approx(0.4) and mid.inside_edge(0.0)
+
+
+def test_edge_ends_are_inside_with_zero_slack() -> None:
+    """The two ends of the edge themselves are on it (closed segment) with no slack."""
+    assert _box_at_table_x(-5.0).inside_edge(0.0) and _box_at_table_x(5.0).inside_edge(0.0)
+
+
+def test_edge_slack_must_be_a_non_negative_finite_number() -> None:
+    """inside_edge refuses a negative, infinite or non-numeric slack with an InputError naming tol."""
+    from synth.errors import InputError
+
+    g = _box_at_table_x(0.0)
+    for bad in (-1e-3, math.inf, "0.1"):
+        with pytest.raises(InputError, match="tol"):
+            g.inside_edge(bad)  # type: ignore[arg-type]
+    assert g.inside_edge(1)  # an int is a number
