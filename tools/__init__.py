@@ -1,0 +1,1 @@
+"""Developer tools that are not part of the synth package (the mutation-testing driver)."""

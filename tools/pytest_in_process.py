@@ -1,0 +1,31 @@
+"""A pytest plugin for the mutation runs (``-p tools.pytest_in_process``, set in ``[tool.mutmut]``): a test that
+starts a subprocess is skipped.
+
+Under mutmut the modules under ``mutants/`` are megabytes of generated source (every mutant is a copy of its
+function); a ``python -m synth`` subprocess recompiles them on every start and takes seconds, so those tests time
+out or dominate the run. The same properties are checked in process by the other tests; the subprocess tests run
+in the normal suite.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from typing import Any
+
+import pytest
+
+_popen_init = subprocess.Popen.__init__
+
+
+def _no_subprocess(self: Any, *args: Any, **kwargs: Any) -> None:
+    pytest.skip("starts a subprocess: not run under mutation testing (tools/pytest_in_process.py)")
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Make starting a subprocess skip the test."""
+    subprocess.Popen.__init__ = _no_subprocess  # type: ignore[method-assign]
+
+
+def pytest_runtest_teardown(item: pytest.Item) -> None:
+    """Restore ``subprocess.Popen``."""
+    subprocess.Popen.__init__ = _popen_init  # type: ignore[method-assign]
