@@ -5,7 +5,7 @@ Usage (from the repository root, with the ``mutation`` extra installed: ``pip in
     python tools/mutation.py                           # every core module: mutate, test, score
     python tools/mutation.py --module contact --module synth/model/damping.py
     python tools/mutation.py --jobs 2                  # worker processes (default 2)
-    python tools/mutation.py --resume                  # only mutants without a result yet (after an interruption)
+    python tools/mutation.py --resume --module kkt     # only its mutants without a result yet (after an interruption)
     python tools/mutation.py --report                  # the scores of the last run, nothing run
     python tools/mutation.py --report --survivors      # ... and the diff of every surviving mutant
 
@@ -41,6 +41,61 @@ KILLED = {1, 3, 24, -24, 36, 152, 255, -11, -9, 37}  # a failing test, a timeout
 SURVIVED = {0}
 NO_TESTS = {5, 33}
 SKIPPED = {34}
+
+
+#: The test files run against each core module's mutants (globs, matched against a test's file): mutmut's stats
+#: run records which tests call each function; of those, only the tests in these files run against the
+#: function's mutants. The tests that call a low-level function from far away (a whole simulation of a problem
+#: file for a KKT check) take the time and rarely tell more than the module's own tests.
+TESTS_BY_MODULE: dict[str, list[str]] = {
+    "synth/geometry/contact.py": ["tests/geometry/*", "tests/commands/test_closed_form.py",
+                                  "tests/commands/test_invariance.py", "tests/test_bad_inputs.py"],
+    "synth/model/kinds/*": ["tests/geometry/*", "tests/model/*", "tests/test_bad_inputs.py"],
+    "synth/geometry/cedge.py": ["tests/geometry/*", "tests/commands/test_closed_form.py"],
+    "synth/geometry/desired.py": ["tests/geometry/*", "tests/commands/test_closed_form.py"],
+    "synth/commands/closed_form.py": ["tests/commands/test_closed_form.py", "tests/commands/test_invariance.py",
+                                      "tests/commands/test_presses.py"],
+    "synth/commands/result.py": ["tests/commands/*"],
+    "synth/commands/qp/*": ["tests/commands/*"],
+    "synth/commands/degrade.py": ["tests/commands/*"],
+    "synth/forward/*": ["tests/forward/*"],
+    "synth/certify/*": ["tests/certify/*", "tests/commands/test_synthesis.py"],
+    "synth/analysis/simulation.py": ["tests/analysis/test_simulation*.py", "tests/analysis/test_task.py"],
+    "synth/io/problem_file.py": ["tests/io/*", "tests/test_bad_inputs.py"],
+    "synth/model/*": ["tests/model/*", "tests/io/*", "tests/test_bad_inputs.py"],
+}
+STATS = ROOT / "mutants" / "mutmut-stats.json"
+
+
+def test_globs(path: str) -> list[str]:
+    """The test-file globs of a core module (the first matching key of :data:`TESTS_BY_MODULE`)."""
+    for key, globs in TESTS_BY_MODULE.items():
+        if fnmatch.fnmatch(path, key):
+            return globs
+    return ["tests/*"]
+
+
+def restrict_tests(modules: list[str]) -> None:
+    """Keep, in mutmut's recorded test associations, only each module's own test files (idempotent)."""
+    if not STATS.exists():
+        return
+    stats = json.loads(STATS.read_text("utf-8"))
+    by_fn = stats["tests_by_mangled_function_name"]
+    prefixes = sorted(((dotted(m) + ".x", test_globs(m)) for m in modules), key=lambda x: -len(x[0]))
+    for fn, tests in by_fn.items():
+        for prefix, globs in prefixes:
+            if fn.startswith(prefix):
+                by_fn[fn] = [t for t in tests if any(fnmatch.fnmatch(t.split("::")[0], g) for g in globs)]
+                break
+    STATS.write_text(json.dumps(stats), "utf-8")
+
+
+def unrun(path: str) -> list[str]:
+    """The mutants of one module without a result yet."""
+    meta = ROOT / "mutants" / (path + ".meta")
+    if not meta.exists():
+        return [pattern(path)]
+    return [k for k, v in json.loads(meta.read_text("utf-8"))["exit_code_by_key"].items() if v is None]
 
 
 def core_modules() -> list[str]:
@@ -198,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--module", action="append", default=[], metavar="M",
                     help="a core module (path, glob or base name); repeatable; default: every core module")
     ap.add_argument("--jobs", type=int, default=2, help="mutmut worker processes (default 2)")
-    ap.add_argument("--resume", action="store_true", help="run only the mutants without a result yet")
+    ap.add_argument("--resume", action="store_true", help="run only the chosen modules' mutants without a result yet")
     ap.add_argument("--report", action="store_true", help="print the scores of the last run; run nothing")
     ap.add_argument("--survivors", action="store_true", help="print the diff of every surviving mutant")
     ap.add_argument("--threshold", type=float, default=90.0, help="the score every module must reach [%%]")
@@ -208,12 +263,18 @@ def main(argv: list[str] | None = None) -> int:
     modules = core_modules()
     chosen = select(modules, args.module) if args.module else modules
     if not args.report:
+        if not STATS.exists():  # the stats run (which tests call which function) first, on the whole selection
+            subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), "no-such-mutant"],
+                           cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        restrict_tests(modules)
         cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
-        if not args.resume:
-            cmd += [pattern(m) for m in chosen]
-        print("$", " ".join(cmd), flush=True)
+        names = [n for m in chosen for n in unrun(m)] if args.resume else [pattern(m) for m in chosen]
+        if not names:
+            print("every chosen mutant has a result (--resume)")
+        cmd += names
+        print("$", " ".join(cmd[:8]), "..." if len(cmd) > 8 else "", flush=True)
         t0 = time.monotonic()
-        rc = subprocess.run(cmd, cwd=ROOT).returncode
+        rc = subprocess.run(cmd, cwd=ROOT).returncode if names else 0
         print(f"mutmut finished in {time.monotonic() - t0:.0f} s (exit {rc})", flush=True)
         if rc != 0:
             return rc

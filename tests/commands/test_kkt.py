@@ -103,3 +103,26 @@ def test_kkt_scale_is_the_largest_of_one_the_problem_and_the_solution(scale, xl,
     checked("x", (0.99 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None)
     with pytest.raises(SolverError):
         checked("x", (1.01 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None)
+
+
+@pytest.mark.parametrize("res", [(5 * TOL, 0.0, 0.0), (0.0, 50 * TOL, 0.0), (0.0, 0.0, 250 * TOL),
+                                 (0.0, 0.0, -250 * TOL)])
+def test_kkt_residual_exactly_at_its_threshold_is_accepted(res):
+    """The acceptance bounds are inclusive: a residual equal to its bound (tol s, 10 tol s, 10 tol s^2) passes."""
+    info = checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None)
+    assert info.status == "optimal"
+
+
+def test_rejected_solution_names_its_backend_and_keeps_the_problem():
+    """The SolverError of an inaccurate solution carries the backend's name and the problem data it was given."""
+    problem = {"P": P, "q": Q}
+    with pytest.raises(SolverError) as exc:
+        checked("osqp", (1.0, 0.0, 0.0), 1.0, [0.0], 0.0, None, TOL, problem)
+    assert exc.value.solver == "osqp"
+    assert exc.value.problem is problem
+
+
+@pytest.mark.parametrize(("x", "primal"), [((1.0, 0.5), 0.0), ((1.3, 0.5), 0.3), ((1.0, 0.1), 0.4)])
+def test_equality_only_problem_has_the_largest_equality_violation_as_primal_residual(x, primal):
+    """With no inequality rows (mi = 0: both rows are equalities x = (1, 0.5)) the primal residual is |Cx - bu|_inf."""
+    assert kkt_arrays(P, Q, C, BU, 0, np.array(x), None) == pytest.approx((primal, 0.0, 0.0), abs=1e-15)
