@@ -48,12 +48,12 @@ SKIPPED = {34}
 #: function's mutants. The tests that call a low-level function from far away (a whole simulation of a problem
 #: file for a KKT check) take the time and rarely tell more than the module's own tests.
 TESTS_BY_MODULE: dict[str, list[str]] = {
-    "synth/geometry/contact.py": ["tests/geometry/*", "tests/commands/test_closed_form.py",
+    "synth/geometry/contact.py": ["tests/geometry/*", "tests/commands/test_closed_form*.py",
                                   "tests/commands/test_invariance.py", "tests/test_bad_inputs.py"],
     "synth/model/kinds/*": ["tests/geometry/*", "tests/model/*", "tests/test_bad_inputs.py"],
-    "synth/geometry/cedge.py": ["tests/geometry/*", "tests/commands/test_closed_form.py"],
-    "synth/geometry/desired.py": ["tests/geometry/*", "tests/commands/test_closed_form.py"],
-    "synth/commands/closed_form.py": ["tests/commands/test_closed_form.py", "tests/commands/test_invariance.py",
+    "synth/geometry/cedge.py": ["tests/geometry/*", "tests/commands/test_closed_form*.py"],
+    "synth/geometry/desired.py": ["tests/geometry/*", "tests/commands/test_closed_form*.py"],
+    "synth/commands/closed_form.py": ["tests/commands/test_closed_form*.py", "tests/commands/test_invariance.py",
                                       "tests/commands/test_presses.py"],
     "synth/commands/result.py": ["tests/commands/*"],
     "synth/commands/qp/*": ["tests/commands/*"],
