@@ -6,6 +6,7 @@ Usage (from the repository root, with the ``mutation`` extra installed: ``pip in
     python tools/mutation.py --module contact --module synth/model/damping.py
     python tools/mutation.py --jobs 2                  # worker processes (default 2)
     python tools/mutation.py --resume --module kkt     # only its mutants without a result yet (after an interruption)
+    python tools/mutation.py --retest --module kkt     # ... and its survivors again (after adding tests)
     python tools/mutation.py --report                  # the scores of the last run, nothing run
     python tools/mutation.py --report --survivors      # ... and the diff of every surviving mutant
 
@@ -90,12 +91,13 @@ def restrict_tests(modules: list[str]) -> None:
     STATS.write_text(json.dumps(stats), "utf-8")
 
 
-def unrun(path: str) -> list[str]:
-    """The mutants of one module without a result yet."""
+def unrun(path: str, survivors: bool = False) -> list[str]:
+    """The mutants of one module without a result yet (and, with ``survivors``, those that survived)."""
     meta = ROOT / "mutants" / (path + ".meta")
     if not meta.exists():
         return [pattern(path)]
-    return [k for k, v in json.loads(meta.read_text("utf-8"))["exit_code_by_key"].items() if v is None]
+    again = {None} | ((SURVIVED | NO_TESTS) if survivors else set())
+    return [k for k, v in json.loads(meta.read_text("utf-8"))["exit_code_by_key"].items() if v in again]
 
 
 def core_modules() -> list[str]:
@@ -254,6 +256,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="a core module (path, glob or base name); repeatable; default: every core module")
     ap.add_argument("--jobs", type=int, default=2, help="mutmut worker processes (default 2)")
     ap.add_argument("--resume", action="store_true", help="run only the chosen modules' mutants without a result yet")
+    ap.add_argument("--retest", action="store_true",
+                    help="as --resume, and run the survivors again (after adding tests)")
     ap.add_argument("--report", action="store_true", help="print the scores of the last run; run nothing")
     ap.add_argument("--survivors", action="store_true", help="print the diff of every surviving mutant")
     ap.add_argument("--threshold", type=float, default=90.0, help="the score every module must reach [%%]")
@@ -268,7 +272,10 @@ def main(argv: list[str] | None = None) -> int:
                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         restrict_tests(modules)
         cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
-        names = [n for m in chosen for n in unrun(m)] if args.resume else [pattern(m) for m in chosen]
+        if args.resume or args.retest:
+            names = [n for m in chosen for n in unrun(m, args.retest)]
+        else:
+            names = [pattern(m) for m in chosen]
         if not names:
             print("every chosen mutant has a result (--resume)")
         cmd += names
