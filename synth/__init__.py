@@ -7,8 +7,9 @@ after Rosell, Basañez and Suárez, with the errata of ``conventions.md``. The p
 - geometry: :func:`contact_geometry`, :func:`contact_geometries`, :func:`c_edge_tangent`,
   :func:`c_edge_section`, :func:`detect_contacts` (CasADi versions in :mod:`synth.geometry.symbolic`);
 - the referee: :func:`contact_state`, :func:`predict`;
-- commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`;
-- execution: :func:`simulate`.
+- commands: :func:`closed_form_command`, :func:`synthesize`, :func:`margins`, and :class:`Controller` (the
+  command at a measured pose, at servo rate);
+- execution: :func:`simulate`; on a physics engine (MuJoCo, Drake; optional extras): :func:`crosscheck`.
 """
 
 from typing import TYPE_CHECKING, Any
@@ -19,8 +20,10 @@ if TYPE_CHECKING:
     from synth.analysis.simulation import SimulationResult, simulate
     from synth.certify.margins import Margins, margins
     from synth.commands.closed_form import closed_form_command
+    from synth.commands.controller import Controller
     from synth.commands.result import Command, SolverInfo
     from synth.commands.synthesize import synthesize
+    from synth.engines.crosscheck import crosscheck
     from synth.errors import IllPosedError, InfeasibleError, InputError, ProblemFileError, SolverError, SynthError
     from synth.forward import predict
     from synth.forward.results import Prediction, Solution
@@ -41,6 +44,7 @@ _LAZY = {
     "ContactGeometry": "geometry.contact",
     "ContactSpec": "model.problem",
     "ContactState": "geometry.state",
+    "Controller": "commands.controller",
     "IllPosedError": "errors",
     "InfeasibleError": "errors",
     "InputError": "errors",
@@ -63,6 +67,7 @@ _LAZY = {
     "contact_geometries": "geometry.contact",
     "contact_geometry": "geometry.contact",
     "contact_state": "geometry.state",
+    "crosscheck": "engines.crosscheck",
     "detect_contacts": "geometry.detect",
     "load_problem": "io.problem_file",
     "make_problem": "io.problem_file",
@@ -95,6 +100,7 @@ __all__ = [
     "ContactGeometry",
     "ContactSpec",
     "ContactState",
+    "Controller",
     "IllPosedError",
     "InfeasibleError",
     "InputError",
@@ -118,6 +124,7 @@ __all__ = [
     "contact_geometries",
     "contact_geometry",
     "contact_state",
+    "crosscheck",
     "detect_contacts",
     "load_problem",
     "make_problem",

@@ -12,7 +12,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -53,13 +53,14 @@ def sweep_header(source: Problem | Task, specs: Sequence[SampleSpec], seed: int,
     return {"record": "header", "format": 1, "synth": __version__, "source": base.path,
             "source_sha256": source_digest(source), "kind": "task" if isinstance(source, Task) else "problem",
             "seed": int(seed), "samples": int(samples), "scales": [float(x) for x in scales],
-            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt}
+            "start_error": [float(x) for x in s0.start_error], "methods": list(s0.methods), "dt": s0.dt,
+            "plant": "rigid" if s0.plant is None else s0.plant.name}
 
 
 #: Header fields that must agree for a sweep to be resumed, and how to name them in a message.
 RESUME_FIELDS = {"source_sha256": "file content (SHA-256)", "kind": "kind", "seed": "seed", "samples": "samples",
                  "scales": "scales", "start_error": "start error", "methods": "methods", "dt": "dt",
-                 "synth": "synth version"}
+                 "synth": "synth version", "plant": "plant"}
 
 
 def _plain(x: Any) -> Any:
@@ -168,6 +169,26 @@ class SampleRecords:
                 self._fd = -1
 
 
+class SecondPlant(Protocol):
+    """A second plant every sample also runs in, beside synth's rigid model (a physics engine:
+    :class:`synth.engines.sweep.EnginePlant`); picklable, like the spec that carries it."""
+
+    @property
+    def name(self) -> str:
+        """The plant's name (``"mujoco"``), recorded in the sweep's header."""
+        ...
+
+    def labels(self, methods: tuple[str, ...]) -> tuple[str, ...]:
+        """The method labels of its rows, one per method (``"qp@mujoco"``)."""
+        ...
+
+    def rows(self, source: Problem | Task, plant: Problem | Task, goal_offsets: tuple[float, ...],
+             methods: tuple[str, ...], row0: dict[str, Any], dt: float | None,
+             goal_slack: float) -> list[dict[str, Any]]:
+        """One row per method: ``source``'s commands run in this plant's model of the drawn world ``plant``."""
+        ...
+
+
 @dataclass(frozen=True)
 class SampleSpec:
     """What one sample needs; picklable (sent to worker processes or Dask workers)."""
@@ -179,3 +200,4 @@ class SampleSpec:
     start_error: tuple[float, float, float]
     methods: tuple[str, ...]
     dt: float | None
+    plant: SecondPlant | None = None

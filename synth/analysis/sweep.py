@@ -35,9 +35,10 @@ import numpy as np
 from synth.analysis.paired import paired_counts
 from synth.analysis.plant import PlantSample, default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
-from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
+from synth.analysis.records import SampleRecords, SampleSpec, SecondPlant, sweep_header
 from synth.analysis.simulation import SimulationResult, simulate_safely
 from synth.analysis.task import TaskResult, run_task
+from synth.analysis.threads import one_thread
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
 from synth.errors import InputError, SynthError
 from synth.io.outputs import atomic_write
@@ -56,6 +57,10 @@ MAX_SAMPLES = 100_000
 #: C-face and settles near, not exactly at, the plant's nearest configuration.
 GOAL_SLACK = 2.0
 Z95 = 1.959963984540054
+#: The robust QP's hold policy in a sweep (:class:`synth.commands.controller.Controller`): re-synthesized every this
+#: many control steps and whenever the contact situation changes, its correction held in between (docs/sweep.md,
+#: "Performance": the success rates of the policy against a new QP at every step).
+RESYNTHESIZE = int(os.environ.get("SYNTH_SWEEP_RESYNTHESIZE", "10"))
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 DASK_CONNECT_TIMEOUT = 5.0
 
@@ -118,6 +123,11 @@ def _fmt(x: Any) -> Any:
 
 def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     """Draw the plant of one sample and run every method in it: one row per method."""
+    with one_thread():  # one BLAS thread in every worker (local pool or Dask), synth.analysis.threads
+        return _run_sample(spec)
+
+
+def _run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     rng = np.random.default_rng(spec.seed)
     src = spec.source
     base = src.base if isinstance(src, Task) else src
@@ -141,6 +151,8 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     for m in spec.methods:
         update, _ = _run_method(spec, ps, m)
         rows.append(dict(row0, method=m, **update))
+    if spec.plant is not None:  # the same drawn world in a second plant (an engine, synth.engines.sweep)
+        rows += spec.plant.rows(src, ps.plant, ps.goal_offsets, spec.methods, row0, spec.dt, GOAL_SLACK)
     return rows
 
 
@@ -150,7 +162,7 @@ def _run_method(spec: SampleSpec, ps: PlantSample, m: str) -> tuple[dict[str, An
     if isinstance(src, Task):
         assert isinstance(ps.plant, Task)
         tr: TaskResult = run_task(src, m, plant=ps.plant, start=ps.plant.start, dt=spec.dt,
-                                  goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
+                                  resynthesize=RESYNTHESIZE, goal_slack=[GOAL_SLACK * d for d in ps.goal_offsets])
         sims = [s.simulation for s in tr.steps if s.simulation is not None]
         desired = [{c.label() for c in src.steps[s.index].contacts} for s in tr.steps if s.simulation is not None]
         last = sims[-1] if sims else None
@@ -163,7 +175,7 @@ def _run_method(spec: SampleSpec, ps: PlantSample, m: str) -> tuple[dict[str, An
     assert isinstance(ps.plant, Problem)
     sim = simulate_safely(src, m, plant=ps.plant, start=ps.plant.start,
                           goal_tol=1e-3 * src.size + GOAL_SLACK * ps.goal_offsets[0], dt=spec.dt,
-                          uncertainty=src.uncertainty if m == "qp" else None)
+                          uncertainty=src.uncertainty if m == "qp" else None, resynthesize=RESYNTHESIZE)
     return {"success": int(sim.reached_goal), "reason": sim.reason,
             "message": "" if sim.reached_goal else sim.message, "steps_done": int(sim.reached_goal),
             "control_steps": len(sim.steps), "final_error": sim.final_error,
@@ -300,7 +312,7 @@ class SweepResult:
 
 def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
                  start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS,
-                 dt: float | None = None) -> list[SampleSpec]:
+                 dt: float | None = None, plant: SecondPlant | None = None) -> list[SampleSpec]:
     """The samples of a sweep: sample ``i`` has the ``i``-th child seed of ``SeedSequence(seed)`` and
     scale ``scales[i % len(scales)]``."""
     base = source.base if isinstance(source, Task) else source
@@ -309,7 +321,7 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
         raise ValueError(f"start_error must be three numbers (dx, dy, dphi), got {se!r}")
     children = np.random.SeedSequence(seed).spawn(samples)
     sc = tuple(float(s) for s in scales)
-    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt)
+    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt, plant)
             for i in range(samples)]
 
 
@@ -326,7 +338,8 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
           scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
           start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
-          progress: bool = False, records: str | Path | None = None, resume: bool = False) -> SweepResult:
+          progress: bool = False, records: str | Path | None = None, resume: bool = False,
+          plant: SecondPlant | None = None) -> SweepResult:
     """Run a Monte Carlo sweep of ``source`` (a problem or a task).
 
     Parameters
@@ -357,6 +370,9 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
     resume : bool
         Continue from ``records`` (same parameters, else :class:`synth.errors.InputError`): only the
         samples not recorded there run, and the result is the one of an uninterrupted run.
+    plant : SecondPlant, optional
+        A second plant every sample also runs each method in, beside synth's rigid model:
+        ``synth.engines.sweep.engine_plant("mujoco")`` (or ``"drake"``) gives rows of method ``"<method>@<engine>"``.
 
     Raises
     ------
@@ -388,7 +404,12 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         check_number(x, f"start_error[{k}]", 0.0)
     if resume and records is None:
         raise InputError("resume=True needs records (the file to resume from)")
-    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
+    if plant is not None and not callable(getattr(plant, "rows", None)):
+        raise InputError(f"plant = {show(plant)}; valid: None (the rigid model only) or a second plant such as "
+                         "synth.engines.sweep.engine_plant('mujoco')")
+    methods_out = tuple(methods) + (() if plant is None else plant.labels(tuple(methods)))
+    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt,
+                         plant=plant)
     scales_t = tuple(float(s) for s in scales)
     log: SampleRecords | None = None
     if records is not None:
@@ -425,7 +446,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         if log is not None:
             log.close()
     rows = [r for i in sorted(results) for r in results[i]]
-    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, tuple(methods), {"executor": where},
+    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, methods_out, {"executor": where},
                       resumed, dt)
     if interrupted:
         raise Interrupted(res, len(results), samples)
