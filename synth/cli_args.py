@@ -1,12 +1,43 @@
-"""The argument types of the ``synth`` command line: each parses one option's text or fails with a one-line
-message naming what would be valid (argparse turns it into exit status 2)."""
+"""The pieces of the ``synth`` command line around its subcommands: the argument types (each parses one option's text
+or fails with a one-line message naming what would be valid; argparse turns it into exit status 2), the help format
+and the exit statuses, the wall clock of a run, and the quieting of Dask's loggers."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import time
 from collections.abc import Callable
 from typing import Any
+
+#: When the command line was imported (the fallback of :func:`elapsed`).
+_T0 = time.perf_counter()
+
+
+def elapsed() -> float:
+    """Seconds since this process started (Linux ``/proc``; elsewhere since the command line was imported): the
+    wall time a person waited, start-up included."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+        with open("/proc/uptime", encoding="ascii") as fh:
+            up = float(fh.read().split()[0])
+        return max(0.0, up - int(fields[19]) / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return time.perf_counter() - _T0
+
+
+def _quiet_dask_logs() -> None:
+    """Silence distributed's loggers: they log a lost connection with tracebacks, the command says it in one line."""
+    import contextlib
+    import logging
+
+    with contextlib.suppress(ImportError):
+        import distributed  # noqa: F401 - creates and configures its loggers
+    for name in ["distributed", *logging.root.manager.loggerDict]:
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def _parse_vec(text: str, what: str) -> Any:
@@ -141,6 +172,31 @@ def _scheduler_arg(text: str) -> str:
         raise argparse.ArgumentTypeError(f"must be a scheduler address such as tcp://127.0.0.1:8786 or "
                                          f"host:8786 (port 1..65535), got {text!r}")
     return text
+
+
+EXIT_STATUS = """exit status:
+  0  success: the command's predicted outcome is unique and in the desired modes (command, margins: every
+     command; predict: a unique outcome; simulate, task: the goal was reached; check, compare: every file ok)
+  1  bad input or a failed solve (the message names the file, field or option)
+  2  usage error
+  3  a result was computed but is not guaranteed (ambiguous outcome, other modes, no solution, goal not
+     reached); the output still shows it"""
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help with every option's default shown (``(default: ...)``, unless the help text says it, or the default is
+    None or False, which mean "not given"), and the description and epilog kept as written (the exit statuses)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS) or not action.option_strings:
+            return text
+        return super()._get_help_string(action)
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if text.startswith("exit status:"):
+            return super()._fill_text(text, width, indent)  # RawDescription: kept as written
+        return argparse.HelpFormatter._fill_text(self, text, width, indent)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -31,7 +31,7 @@ BAD_CASES: dict[str, tuple[str | None, str]] = {
     "damping-not-positive-definite": ("damping", r"= \[\[1\.0, 2\.0, 0\.0\], .*\] is not positive definite "
                                       r"\(eigenvalues \[-1\.0, 1\.0, 3\.0\]\)"),
     "damping-zero": ("damping", r"= 0\.0 must be > 0"),
-    "damping-wrong-shape": ("damping", r"must be a number b \(B = b I\) or a 3x3 list of numbers"),
+    "damping-wrong-shape": ("damping", r"must be a number b \(B = b I\), a 3x3 list of numbers"),
     "contact-fixed-edge-out-of-range": ("contacts[0].fixed_edge", r"= 7, but fixed\[0\] has 4 edges \(valid: 0\.\.3\)"),
     "contact-fixed-out-of-range": ("contacts[0].fixed", r"= 1, but there is 1 \[\[fixed\]\] polygon \(valid: 0\)"),
     "contact-index-not-integer": ("contacts[0].mobile_vertex", r"must be an integer index, got float 1\.0"),

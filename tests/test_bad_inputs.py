@@ -109,8 +109,6 @@ BAD_CALLS: list[tuple[str, Callable[[], Any], str]] = [
     ("make_problem-goal-1e308", lambda: make_problem(box_data(goal={"x": 1e308, "y": 0.25})), r"goal\.x = 1e\+308"),
     ("make_problem-command-tiny", lambda: make_problem(box_data(command={"speed": 1e-308, "push": 1e-308})),
      r"command\.speed = 1e-308 is out of range"),
-    ("make_problem-numpy-array-vertices", lambda: make_problem(box_data(mobile={"vertices": np.array(SQ)})),
-     r"mobile\.vertices: must be a list"),
     # Pose
     ("Pose.from_generalized-rho-0", lambda: Pose.from_generalized(np.zeros(3), 0.0), r"rho = 0\.0 is out of range"),
     ("Pose.from_generalized-rho-negative", lambda: Pose.from_generalized(np.zeros(3), -1.0), r"rho = -1\.0"),

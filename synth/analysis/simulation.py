@@ -14,8 +14,6 @@ modes when there is one instead. Every ambiguous step is counted in the result.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -91,6 +89,8 @@ class SimulationResult:
     method: str
     size: float
     extras: dict[str, Any] = field(default_factory=dict)
+    #: The problem simulated (the controller's model): its ``rho``, damping and units label the outputs.
+    problem: Problem | None = field(default=None, repr=False, compare=False)
 
     @property
     def reached_goal(self) -> bool:
@@ -105,16 +105,45 @@ class SimulationResult:
                 out.append((i, s.contacts, s.modes))
         return out
 
-    def summary(self) -> dict[str, Any]:
-        """JSON-ready summary."""
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the body of ``synth simulate --json``, ``docs/output-format.md``)."""
         return {"method": self.method, "reason": self.reason, "message": self.message,
-                "reached_goal": self.reached_goal, "steps": len(self.steps), "final_error": self.final_error,
-                "final_pose": [self.final_pose.x, self.final_pose.y, self.final_pose.phi],
-                "max_penetration": self.max_penetration,
+                "reached_goal": self.reached_goal, "control_steps": len(self.steps),
+                "duration_s": float(self.steps[-1].t) if self.steps else 0.0, "final_error": self.final_error,
+                "final_pose": self.final_pose.to_dict(), "max_penetration": self.max_penetration,
                 "max_penetration_relative": self.max_penetration / self.size,
                 "ambiguous_steps": self.ambiguous_steps,
                 **self.set_scale_summary(),
-                "modes": [{"step": i, "contacts": list(c), "modes": list(m)} for i, c, m in self.mode_history()]}
+                "modes": [{"step": i, "t_s": self.steps[i].t, "contacts": list(c), "modes": list(m)}
+                          for i, c, m in self.mode_history()]}
+
+    def summary(self) -> str:
+        """A few lines for a person: why it stopped, how close it got, and the mode history."""
+        name = "" if self.problem is None else f"{self.problem.name or self.problem.path}: "
+        d = self.to_dict()
+        lines = [f"{name}simulate ({self.method}): {self.reason} - {self.message}",
+                 f"  {d['control_steps']} control steps, {d['duration_s']:.4g} s; final error {self.final_error:.3g}, "
+                 f"max penetration {self.max_penetration:.2g} ({d['max_penetration_relative']:.2g} of the object's "
+                 f"size), ambiguous steps {self.ambiguous_steps}"]
+        if d["robust_steps"]:
+            lines.append(f"  robust QP steps {d['robust_steps']}, {d['steps_below_full_set']} of them over less than "
+                         f"the whole uncertainty set (smallest fraction {d['min_set_scale']:.3g})")
+        for m in d["modes"][:12]:
+            lines.append(f"  from step {m['step']} (t = {m['t_s']:.4g} s): "
+                         + (", ".join(f"{c} {mo}" for c, mo in zip(m["contacts"], m["modes"], strict=True))
+                            or "no contact"))
+        if len(d["modes"]) > 12:
+            lines.append(f"  ... {len(d['modes']) - 12} more mode changes")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"SimulationResult({self.method!r}, {self.reason!r}, {len(self.steps)} steps, final error "
+                f"{self.final_error:.3g})")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return "<pre>" + html.escape(self.summary()) + "</pre>"
 
     def set_scale_summary(self) -> dict[str, Any]:
         """How much of the uncertainty set the robust commands covered: ``robust_steps`` (steps with a robust QP
@@ -124,26 +153,69 @@ class SimulationResult:
         return {"robust_steps": len(scales), "steps_below_full_set": sum(1 for x in scales if x < 1.0),
                 "min_set_scale": min(scales) if scales else None}
 
+    def rows(self) -> list[dict[str, Any]]:
+        """The trajectory, one row per control step, with the columns of :data:`TRAJECTORY_COLUMNS`
+        (``docs/output-format.md``): time, pose, commanded and actual velocity (generalized, and as twists in
+        {W} and {T}), the contact wrench on the object, and per contact its label, mode and forces."""
+        from synth.model.units import twist, wrench
+
+        pr = self._problem()
+        rho, B = pr.rho, np.asarray(pr.damping, dtype=float)
+        out = []
+        for s in self.steps:
+            vc, vo = np.asarray(s.v_c, dtype=float), np.asarray(s.v_o, dtype=float)
+            cw, co = twist(vc, rho, s.pose.phi, "world"), twist(vc, rho, s.pose.phi, "object")
+            ow, oo = twist(vo, rho, s.pose.phi, "world"), twist(vo, rho, s.pose.phi, "object")
+            f = wrench(B @ (vo - vc), rho)  # the contact force on the object: B (v_o - v_c), eq. 5
+            out.append({"t_s": s.t, "x": s.pose.x, "y": s.pose.y, "phi_rad": s.pose.phi,
+                        "vc_x": vc[0], "vc_y": vc[1], "vc_q": vc[2], "vc_omega_rad_s": cw[2],
+                        "vc_x_object": co[0], "vc_y_object": co[1],
+                        "vo_x": vo[0], "vo_y": vo[1], "vo_q": vo[2], "vo_omega_rad_s": ow[2],
+                        "vo_x_object": oo[0], "vo_y_object": oo[1],
+                        "wrench_f_x": f[0], "wrench_f_y": f[1], "wrench_tau": f[2],
+                        "contacts": list(s.contacts), "modes": list(s.modes), "lam_n": list(s.lam_n),
+                        "lam_t": list(s.lam_t), "ambiguous": bool(s.ambiguous), "penetration": s.penetration,
+                        "set_scale": s.set_scale})
+        return out
+
+    def _problem(self) -> Problem:
+        if self.problem is None:
+            raise InputError("this SimulationResult does not know its problem (rho, damping, units): it was not made "
+                             "by synth.simulate; set result.problem")
+        return self.problem
+
+    def table_header(self) -> dict[str, Any]:
+        """The header document of the trajectory files (``docs/output-format.md``): schema, units, ``rho``."""
+        from synth.io.serialize import document
+
+        pr = self._problem()
+        return document("trajectory", {"problem": pr.path, "name": pr.name, "method": self.method,
+                                       "reason": self.reason, "rho": pr.rho, "columns": list(TRAJECTORY_COLUMNS),
+                                       "list_columns": list(TRAJECTORY_LIST_COLUMNS)}, units=pr.units)
+
     def write_csv(self, path: str | Path) -> None:
-        """Trajectory as CSV: one row per step."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["t", "x", "y", "phi", "vc_x", "vc_y", "vc_q", "vo_x", "vo_y", "vo_q", "contacts", "modes",
-                        "lam_n", "lam_t", "ambiguous", "penetration"])
-            for s in self.steps:
-                w.writerow([f"{s.t:.9g}", f"{s.pose.x:.12g}", f"{s.pose.y:.12g}", f"{s.pose.phi:.12g}",
-                            *(f"{v:.9g}" for v in s.v_c), *(f"{v:.9g}" for v in s.v_o), ";".join(s.contacts),
-                            ";".join(s.modes), ";".join(f"{v:.6g}" for v in s.lam_n),
-                            ";".join(f"{v:.6g}" for v in s.lam_t), int(s.ambiguous), f"{s.penetration:.3g}"])
+        """The trajectory as CSV (:meth:`rows`; the first line ``# synth {header}`` holds ``rho`` and the units),
+        written atomically."""
+        from synth.io.outputs import atomic_write
+        from synth.io.serialize import csv_text
+
+        atomic_write(path, csv_text(self.table_header(), TRAJECTORY_COLUMNS, self.rows()))
 
     def write_jsonl(self, path: str | Path) -> None:
-        """Trajectory as JSON lines."""
-        with open(path, "w") as fh:
-            for s in self.steps:
-                fh.write(json.dumps({"t": s.t, "pose": [s.pose.x, s.pose.y, s.pose.phi], "v_c": list(map(float, s.v_c)),
-                                     "v_o": list(map(float, s.v_o)), "contacts": list(s.contacts),
-                                     "modes": list(s.modes), "lam_n": list(s.lam_n), "lam_t": list(s.lam_t),
-                                     "ambiguous": s.ambiguous}) + "\n")
+        """The trajectory as JSON lines: the header document, then one object per step with the CSV's columns."""
+        from synth.io.outputs import atomic_write
+        from synth.io.serialize import jsonl_text
+
+        atomic_write(path, jsonl_text(self.table_header(), self.rows()))
+
+
+#: The columns of a trajectory file, in order (``SimulationResult.rows``).
+TRAJECTORY_COLUMNS = ("t_s", "x", "y", "phi_rad", "vc_x", "vc_y", "vc_q", "vc_omega_rad_s", "vc_x_object",
+                      "vc_y_object", "vo_x", "vo_y", "vo_q", "vo_omega_rad_s", "vo_x_object", "vo_y_object",
+                      "wrench_f_x", "wrench_f_y", "wrench_tau", "contacts", "modes", "lam_n", "lam_t", "ambiguous",
+                      "penetration", "set_scale")
+#: The columns holding one value per active contact (joined with ``;`` in CSV).
+TRAJECTORY_LIST_COLUMNS = ("contacts", "modes", "lam_n", "lam_t")
 
 
 def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None = None) -> float:
@@ -203,10 +275,10 @@ def _project(problem: Problem, specs: list[ContactSpec], p: Array | tuple[float,
     return np.array((x, y, q))
 
 
-def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None = None, dt: float | None = None,
+def simulate(problem: Problem, method: str = "qp", *, v_c: Array | None = None, dt: float | None = None,
              max_steps: int | None = None, goal_tol: float | None = None, solver: str | None = None,
              ambiguity: str = "pessimistic", progress: bool = False, start: Pose | None = None,
-             plant: Problem | None = None, uncertainty: Uncertainty | None = None,
+             plant: Problem | None = None, uncertainty: Uncertainty | None = None, nominal: bool = False,
              stop_on_contact: bool = False) -> SimulationResult:
     """Execute the compliant motion of ``problem`` from its start toward its goal.
 
@@ -215,7 +287,8 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
     problem : Problem
         The problem; its contacts are the desired ones.
     method : str
-        ``"closed-form"``, ``"qp"`` or ``"constant"`` (then ``v_c`` is required).
+        ``"qp"`` (default: the QP command, robust over the problem's ``[uncertainty]`` when it has one, as
+        ``synth simulate``), ``"closed-form"`` or ``"constant"`` (then ``v_c`` is required).
     v_c : array (3,), optional
         Constant command for ``method="constant"`` [length/s].
     dt : float, optional
@@ -238,13 +311,16 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
         forward model solved and the motion integrated in ``plant``, while the commands are computed
         from ``problem`` at the measured pose. Default: ``problem`` itself.
     uncertainty : Uncertainty, optional
-        For ``method="qp"``: the uncertainty set the robust QP is synthesized over at every step
-        (e.g. ``problem.uncertainty``). Default: nominal commands.
+        For ``method="qp"``: the uncertainty set the robust QP is synthesized over at every step. Default: the
+        problem's ``[uncertainty]`` (nominal commands when it has none).
+    nominal : bool
+        For ``method="qp"``: ignore the uncertainty set, synthesize the nominal QP (``synth simulate --nominal``).
     stop_on_contact : bool
         Stop (reason ``contact``) at the first control step where a contact other than the desired
         ones is detected, e.g. at the end of a free motion (``problem`` without contacts).
     """
     _check_arguments(problem, method, v_c, dt, max_steps, goal_tol, ambiguity, start, plant, uncertainty)
+    uncertainty = None if nominal else (problem.uncertainty if uncertainty is None else uncertainty)
     if method == "qp":
         from synth.commands.degrade import degraded_command
         from synth.commands.qp.tracking import synthesize_from_state
@@ -389,7 +465,7 @@ def simulate(problem: Problem, method: str = "closed-form", *, v_c: Array | None
             t += h
     final = Pose.from_generalized(p, problem.rho)
     return SimulationResult(reason, message, steps, final, float(np.linalg.norm(p2 - p)), max_pen, n_amb, method,
-                            size)
+                            size, problem=problem)
 
 
 def _check_arguments(problem: Problem, method: str, v_c: Array | None, dt: float | None, max_steps: int | None,
@@ -422,4 +498,5 @@ def simulate_safely(problem: Problem, method: str, **kw: Any) -> SimulationResul
     try:
         return simulate(problem, method, **kw)
     except SynthError as exc:
-        return SimulationResult("ill-posed", str(exc), [], problem.start, math.nan, 0.0, 0, method, problem.size)
+        return SimulationResult("ill-posed", str(exc), [], problem.start, math.nan, 0.0, 0, method, problem.size,
+                                problem=problem)

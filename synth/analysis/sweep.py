@@ -227,8 +227,7 @@ class SweepResult:
             "samples": self.samples, "samples_done": self.samples_done, "partial": self.partial,
             "seed": self.seed, "scales": list(self.scales),
             "start_error": list(self.start_error),
-            "uncertainty": None if u is None else {"mu": None if u.mu is None else list(u.mu),
-                                                   "normal_angle": u.normal_angle, "position": u.position},
+            "uncertainty": None if u is None else u.to_dict(),
             "methods": {}, **self.meta}
         for m in self.methods:
             out["methods"][m] = {"overall": _stats(self.by_method(m)),

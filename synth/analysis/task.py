@@ -44,13 +44,29 @@ class StepResult:
     simulation: SimulationResult | None
     detected: tuple[str, ...]
 
-    def summary(self) -> dict[str, Any]:
-        """JSON-ready summary."""
-        sim = None if self.simulation is None else self.simulation.summary()
-        return {"index": self.index, "name": self.name, "success": self.success, "reason": self.reason,
-                "message": self.message, "start": [self.start.x, self.start.y, self.start.phi],
-                "final_pose": [self.final_pose.x, self.final_pose.y, self.final_pose.phi],
-                "detected_at_start": list(self.detected), "simulation": sim}
+    until: str = "goal"
+
+    @property
+    def stop(self) -> str:
+        """In words, the stop condition that ended the step and whether it was the one the step waited for."""
+        wanted = STOP_WORDS.get(SUCCESS_REASON.get(self.until, ""), self.until)
+        got = STOP_WORDS.get(self.reason, self.reason)
+        return f"{got} (until = {self.until!r}: {'as planned' if self.success else 'expected ' + wanted})"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (``docs/output-format.md``)."""
+        sim = None if self.simulation is None else self.simulation.to_dict()
+        return {"index": self.index, "name": self.name, "until": self.until, "success": self.success,
+                "reason": self.reason, "stop": self.stop, "message": self.message, "start": self.start.to_dict(),
+                "final_pose": self.final_pose.to_dict(), "detected_at_start": list(self.detected),
+                "simulation": sim}
+
+
+#: The simulator's stop reasons in words (the task picture and summaries say which ended each step).
+STOP_WORDS = {"goal": "reached its goal", "contact": "stopped on a new contact",
+              "lost-contact": "stopped when a declared contact was lost", "jammed": "jammed",
+              "step-limit": "hit the step limit", "no-solution": "no quasi-static motion",
+              "ill-posed": "no command", "wrong-contacts": "the contacts at its start were not the declared ones"}
 
 
 @dataclass
@@ -107,26 +123,32 @@ class TaskResult:
             if sim.steps:
                 t0 = out[-1].t
             amb += sim.ambiguous_steps
+        last = self.task.step_problem(len(self.task.steps) - 1)
         return SimulationResult("goal" if self.success else self.reason, f"task {self.task.name}", out,
-                                self.final_pose, 0.0,
-                                self.max_penetration, amb, self.method, self.task.size)
+                                self.final_pose, 0.0, self.max_penetration, amb, self.method, self.task.size,
+                                problem=last)
 
-    def summary(self) -> dict[str, Any]:
-        """JSON-ready summary."""
-        return {"task": self.task.name, "method": self.method, "success": self.success, "reason": self.reason,
-                "control_steps": self.control_steps, "max_penetration": self.max_penetration,
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the body of ``synth task --json``, ``docs/output-format.md``)."""
+        return {"task": self.task.name, "problem": self.task.path, "method": self.method, "success": self.success,
+                "reason": self.reason, "control_steps": self.control_steps, "max_penetration": self.max_penetration,
                 "max_penetration_relative": self.max_penetration / self.task.size,
-                "steps": [s.summary() for s in self.steps]}
+                "steps": [s.to_dict() for s in self.steps]}
 
+    def summary(self) -> str:
+        """A few lines for a person: the outcome and, per step, the stop condition that ended it."""
+        lines = [f"{self.task.name} ({self.method}): {'success' if self.success else 'FAILED at ' + self.reason}, "
+                 f"{self.control_steps} control steps, max penetration {self.max_penetration:.3g}"]
+        for st in self.steps:
+            n = 0 if st.simulation is None else len(st.simulation.steps)
+            lines.append(f"  [{st.index}] {st.name:<12} {'ok ' if st.success else 'FAIL'} {n:>4} steps: {st.stop}; "
+                         f"contacts at start: {', '.join(st.detected) or 'none'}")
+            if not st.success:
+                lines.append(f"      {st.message}")
+        return "\n".join(lines)
 
-
-
-
-
-
-
-
-
+    def __repr__(self) -> str:
+        return f"TaskResult({self.task.name!r}, {self.method!r}, {'success' if self.success else self.reason!r})"
 
 
 def detected_at(world: Problem, pose: Pose) -> list[ContactSpec]:
@@ -145,7 +167,7 @@ def free_velocity(step: TaskStep, pose: Pose, rho: float) -> np.ndarray:
     return step.command.speed * d / n
 
 
-def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = None, start: Pose | None = None,
+def run_task(task: Task, method: str = "qp", *, plant: Task | None = None, start: Pose | None = None,
              uncertainty: Uncertainty | None = None, robust: bool = True, dt: float | None = None,
              solver: str | None = None, goal_tol: float | None = None, goal_slack: list[float] | None = None,
              ambiguity: str = "pessimistic") -> TaskResult:
@@ -156,7 +178,8 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
     task : Task
         The controller's model.
     method : str
-        ``"closed-form"`` or ``"qp"`` for the contact steps (free steps move at constant velocity).
+        ``"qp"`` (default, robust over the task's ``[uncertainty]``) or ``"closed-form"`` for the contact steps
+        (free steps move at constant velocity).
     plant : Task, optional
         The true world (:meth:`Task.with_world`); default: ``task`` itself.
     start : Pose, optional
@@ -197,7 +220,8 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
         if got != want:
             msg = (f"contacts at the start of step {step.name!r}: detected [{', '.join(names) or 'none'}], declared "
                    f"[{', '.join(c.label() for c in step.contacts) or 'none'}]")
-            result.steps.append(StepResult(k, step.name, False, "wrong-contacts", msg, pose, pose, None, names))
+            result.steps.append(StepResult(k, step.name, False, "wrong-contacts", msg, pose, pose, None, names,
+                                           step.until))
             break
         tol_k = base_tol + (goal_slack[k] if goal_slack is not None else 0.0)
         try:
@@ -206,13 +230,15 @@ def run_task(task: Task, method: str = "closed-form", *, plant: Task | None = No
                                plant=world, start=pose, stop_on_contact=True, ambiguity=ambiguity)
             else:
                 sim = simulate(model, method, dt=dt, goal_tol=tol_k, solver=solver, plant=world, start=pose,
-                               uncertainty=uncertainty if method == "qp" else None,
+                               uncertainty=uncertainty if method == "qp" else None, nominal=uncertainty is None,
                                stop_on_contact=step.until == "contact", ambiguity=ambiguity)
         except SynthError as exc:
-            result.steps.append(StepResult(k, step.name, False, "ill-posed", str(exc), pose, pose, None, names))
+            result.steps.append(StepResult(k, step.name, False, "ill-posed", str(exc), pose, pose, None, names,
+                                           step.until))
             break
         ok = sim.reason == SUCCESS_REASON[step.until]
-        result.steps.append(StepResult(k, step.name, ok, sim.reason, sim.message, pose, sim.final_pose, sim, names))
+        result.steps.append(StepResult(k, step.name, ok, sim.reason, sim.message, pose, sim.final_pose, sim, names,
+                                       step.until))
         pose = sim.final_pose
         if not ok:
             break

@@ -145,8 +145,9 @@ class Margins:
     methods: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form; non-finite numbers become ``None`` (``sliding_speed_margin`` keeps ``inf``
-        as ``None`` too: "no sliding contact")."""
+        """JSON-ready form (``docs/output-format.md``): non-finite numbers become ``None`` (``inf``, "no sliding /
+        sticking contact", as well as ``nan``, "no desired solution"); ``normal_angle`` is ``normal_angle_rad``, here
+        and in ``certified_set``, ``limiting`` and ``methods``."""
 
         def clean(v: Any) -> Any:
             if isinstance(v, float) and not math.isfinite(v):
@@ -159,7 +160,17 @@ class Margins:
 
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["modes"] = list(self.modes)
+        # output keys carry their fixed unit (docs/output-format.md): the angles are in radians
+        d = _rad(d)
+        for key in ("certified_set", "limiting", "methods"):
+            if isinstance(d.get(key), dict):
+                d[key] = _rad(d[key])
         return {k: clean(v) for k, v in d.items()}
+
+
+def _rad(d: dict[str, Any]) -> dict[str, Any]:
+    """``d`` with its key ``normal_angle`` [rad] renamed ``normal_angle_rad``, in place of order."""
+    return {("normal_angle_rad" if k == "normal_angle" else k): v for k, v in d.items()}
 
 
 def _with_mu(state: ContactState, mu: float) -> ContactState:

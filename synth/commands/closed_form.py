@@ -105,7 +105,7 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
         v_f = vec3.scale(-push / nw, w)
     vecs = np.array(((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]), v_t, v_f))
     v_c = vecs[0]
-    method = "closed-form (paper-literal)" if paper_literal else "closed-form"
+    method = "paper-literal" if paper_literal else "closed-form"
     predicted = None
     if predict:
         from synth.forward import predict as forward_predict
@@ -137,4 +137,4 @@ def closed_form_command(problem: Problem, *, pose: Pose | None = None,
                             f"{len(state.contacts)}")
     c = problem.command
     return closed_form_from_state(state, problem.p2, c.speed, c.push, c.beta, paper_literal=paper_literal,
-                                  tol=problem.tol, predict=predict)
+                                  tol=problem.tol, predict=predict).at(state.rho, state.pose)

@@ -83,9 +83,9 @@ def synthesize(problem: Problem, solver: str | None = None, *, nominal: bool = F
     if objective == "max-margin":
         return max_margin_command(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
                                   uncertainty=None if nominal else problem.uncertainty, size=problem.size,
-                                  solver=solver, tol=problem.tol, predict_outcome=predict)
+                                  solver=solver, tol=problem.tol, predict_outcome=predict).at(state.rho, state.pose)
     return synthesize_from_state(state, problem.p2, speed=c.speed, push=c.push, beta=c.beta,
                                  uncertainty=None if nominal else problem.uncertainty, solver=solver,
                                  maximize_margin=maximize_margin, force_weight=force_weight,
                                  force_margin=force_margin, slide_margin=slide_margin, tol=problem.tol,
-                                 predict=predict, require_unique=require_unique)
+                                 predict=predict, require_unique=require_unique).at(state.rho, state.pose)

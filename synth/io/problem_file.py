@@ -38,17 +38,23 @@ from synth.model.problem import (
     Uncertainty,
 )
 from synth.model.simple import polygon_defects
+from synth.model.units import Units
 
 #: Largest problem or task file read [bytes]; a polygon of MAX_VERTICES vertices takes about 0.5 MB.
 MAX_FILE_BYTES = 16 * 1024 * 1024
 
 TOP_KEYS = {"name", "mu", "rho", "damping", "mobile", "fixed", "start", "goal", "contacts", "command",
-            "uncertainty"}
+            "uncertainty", "units"}
 CONTACT_KEYS = {k.name: {"type", "fixed", "mu", *k.file_keys} for k in KINDS.values()}
 PLURAL = {"vertex": "vertices", "edge": "edges"}
 POSE_KEYS = {"x", "y", "phi"}
 COMMAND_KEYS = {"speed", "push", "beta"}
 UNCERTAINTY_KEYS = {"mu", "normal_angle", "position"}
+UNITS_KEYS = {"length", "force"}
+#: The keys of a physical damping table: ``translational`` [force s/length] and ``rotational`` [force length s/rad]
+#: (``D = diag(b_t, b_t, b_r)``), or ``matrix``, the full ``D`` mapping the twist ``(v_x, v_y, omega)`` to the wrench
+#: ``(f_x, f_y, tau)``; converted to ``B = S D S`` (:mod:`synth.model.units`).
+DAMPING_KEYS = {"translational", "rotational", "matrix"}
 
 
 class FieldReader:
@@ -256,7 +262,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
         raise ProblemFileError(show(path), "", f"path must be a string naming the data's origin, got "
                                f"{type(path).__name__}")
     rd = FieldReader(path)
-    top = rd.table(data, "", TOP_KEYS)
+    top = rd.table(plain(data), "", TOP_KEYS)
     name = top.get("name", Path(path).stem if path != "<data>" else "")
     if not isinstance(name, str):
         raise rd.fail("name", f"must be a string, got {show(name)}")
@@ -290,7 +296,8 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
             raise rd.fail("mobile.vertices", f"give rho: the polygon's radius of gyration {rho:.6g} is not within "
                           f"1e-3 to 1e3 times its size (diameter {size:.6g})")
 
-    damping = _damping(rd, top.get("damping", 1.0))
+    units = read_units(rd, top["units"]) if "units" in top else Units()
+    damping = _damping(rd, top.get("damping", 1.0), rho)
     start = rd.pose(rd.required(top, "start", ""), "start")
     goal = rd.pose(rd.required(top, "goal", ""), "goal")
     command = read_command(rd, top.get("command", {}))
@@ -319,7 +326,7 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
 
     problem = Problem(mobile=mobile, fixed=tuple(fixed), mu=mu, rho=rho, rho_defaulted=rho_defaulted,
                       damping=damping, start=start, goal=goal, contacts=contacts, contacts_detected=False,
-                      command=command, uncertainty=uncertainty, name=name, path=path)
+                      command=command, uncertainty=uncertainty, name=name, path=path, units=units)
     for i, c in enumerate(contacts):
         g = contact_geometry(problem, c)
         if abs(g.gap) > problem.tol:
@@ -338,6 +345,71 @@ def make_problem(data: dict[str, Any], path: str = "<data>") -> Problem:
     if uncertainty is not None:
         _check_uncertainty_mu(rd, uncertainty, problem.contacts)
     return problem
+
+
+def plain(value: Any) -> Any:
+    """Problem data with Python objects turned into what a TOML file holds: numpy arrays and tuples into lists, numpy
+    scalars into numbers, a :class:`Polygon` into its vertex list, a :class:`Pose` into ``{x, y, phi}``, a
+    :class:`ContactSpec`, :class:`CommandSpec`, :class:`Uncertainty` or :class:`Units` into its table. Anything
+    else is kept (and checked by :func:`make_problem`)."""
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, Polygon):
+        return value.vertices.tolist()
+    if isinstance(value, Pose):
+        return {"x": value.x, "y": value.y, "phi": value.phi}
+    if isinstance(value, ContactSpec):
+        d = value.to_dict()
+        del d["label"]
+        return d
+    if isinstance(value, CommandSpec):
+        return {"speed": value.speed, "push": value.push, "beta": list(value.beta)}
+    if isinstance(value, Uncertainty):
+        out: dict[str, Any] = {"normal_angle": value.normal_angle, "position": value.position}
+        if value.mu is not None:
+            out["mu"] = list(value.mu)
+        return out
+    if isinstance(value, Units):
+        return {k: v for k, v in (("length", value.length), ("force", value.force)) if v is not None}
+    return value
+
+
+#: The name :meth:`Problem.build` gives its problems' origin (in error messages and ``Problem.path``).
+BUILD_PATH = "Problem.build"
+
+
+def _pose_table(value: Any) -> Any:
+    if isinstance(value, (tuple, list, np.ndarray)) and len(value) in (2, 3):
+        return dict(zip(("x", "y", "phi"), plain(value), strict=False))
+    return value
+
+
+def build_problem(*, mobile: Any, fixed: Any, start: Any, goal: Any, mu: Any, contacts: Any = None,
+                  damping: Any = None, command: Any = None, uncertainty: Any = None, rho: Any = None,
+                  units: Any = None, name: str = "") -> Problem:
+    """:meth:`synth.Problem.build`: the problem file's data built from Python objects, then :func:`make_problem`."""
+    polys: Any = fixed
+    if isinstance(fixed, Polygon) or (isinstance(fixed, np.ndarray) and fixed.ndim == 2):
+        polys = [{"vertices": fixed}]
+    elif isinstance(fixed, (list, tuple, np.ndarray)):
+        polys = [{"vertices": f} for f in fixed]
+    data: dict[str, Any] = {"name": name, "mu": mu, "mobile": {"vertices": mobile}, "fixed": polys,
+                            "start": _pose_table(start), "goal": _pose_table(goal)}
+    for key, v in (("contacts", contacts), ("damping", damping), ("command", command),
+                   ("uncertainty", uncertainty), ("rho", rho), ("units", units)):
+        if v is not None:
+            data[key] = v
+    return make_problem(data, path=BUILD_PATH)
 
 
 def read_mobile(rd: FieldReader, value: Any, field: str) -> Polygon:
@@ -359,11 +431,51 @@ def read_mobile(rd: FieldReader, value: Any, field: str) -> Polygon:
     return mobile
 
 
-def _damping(rd: FieldReader, value: Any) -> np.ndarray:
+def read_units(rd: FieldReader, value: Any) -> Units:
+    """The ``[units]`` table: ``length`` and ``force``, short unit names (labels of the outputs)."""
+    t = rd.table(value, "units", UNITS_KEYS)
+    out: dict[str, str] = {}
+    for key in sorted(t):
+        v = t[key]
+        if not isinstance(v, str) or not v.strip() or len(v) > 32 or any(ch in v for ch in "\n\r\t"):
+            raise rd.fail(f"units.{key}", f"must be a short unit name such as \"{'m' if key == 'length' else 'N'}\" "
+                          f"(1 to 32 characters on one line), got {show(v)}")
+        out[key] = v.strip()
+    return Units(out.get("length"), out.get("force"))
+
+
+def _physical_damping(rd: FieldReader, value: dict[str, Any], rho: float) -> list[list[float]]:
+    """A physical damping table as ``B = S D S`` in ``(x, y, q)`` (:data:`DAMPING_KEYS`)."""
+    from synth.model.units import generalized_damping
+
+    t = rd.table(value, "damping", DAMPING_KEYS)
+    if "matrix" in t:
+        if set(t) != {"matrix"}:
+            raise rd.fail("damping", "give either matrix (the full D) or translational and rotational, not both")
+        m = t["matrix"]
+        if not isinstance(m, list) or len(m) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in m):
+            raise rd.fail("damping.matrix", f"must be a 3x3 list of numbers (the twist (v_x, v_y, omega) to the "
+                          f"wrench (f_x, f_y, tau)), got {show(m)}")
+        D = np.array([[rd.number(x, f"damping.matrix[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(m)])
+    else:
+        missing = sorted({"translational", "rotational"} - set(t))
+        if missing:
+            raise rd.fail(f"damping.{missing[0]}", "is missing: a physical damping table gives translational "
+                          "[force s/length] and rotational [force length s/rad], or matrix")
+        bt = rd.magnitude(t["translational"], "damping.translational")
+        br = rd.magnitude(t["rotational"], "damping.rotational")
+        D = np.diag([bt, bt, br])
+    return [[float(x) for x in row] for row in generalized_damping(D, rho)]
+
+
+def _damping(rd: FieldReader, value: Any, rho: float) -> np.ndarray:
     lo, hi = MAGNITUDE_RANGE
+    if isinstance(value, dict):
+        value = _physical_damping(rd, value, rho)
     if isinstance(value, list):
         if len(value) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in value):
-            raise rd.fail("damping", f"must be a number b (B = b I) or a 3x3 list of numbers, got {show(value)}")
+            raise rd.fail("damping", f"must be a number b (B = b I), a 3x3 list of numbers, or a table "
+                          f"{{translational, rotational}}, got {show(value)}")
         B = np.array([[rd.number(x, f"damping[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(value)])
         big = float(np.max(np.abs(B)))
         if big > hi:

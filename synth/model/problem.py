@@ -17,8 +17,10 @@ import numpy as np
 from synth._types import Array
 from synth.checks import check_index, check_instance, check_number, check_vector, is_number, show
 from synth.errors import InputError
+from synth.model.goal import GoalCheck, check_goal
 from synth.model.kinds import KINDS, ContactKind, kind
 from synth.model.polygon import Polygon
+from synth.model.units import Units
 
 # ---------------------------------------------------------------- valid ranges (docs/problem-format.md)
 # Lengths are relative to ``size``, the mobile polygon's diameter, so that the ranges do not depend on the
@@ -93,6 +95,10 @@ class Pose:
             raise InputError(f"p = ({x!r}, {y!r}, {q!r}) with rho = {rho!r} gives phi = {phi!r}, not finite")
         return Pose(x, y, phi)
 
+    def to_dict(self) -> dict[str, float]:
+        """JSON-ready form: ``{"x", "y", "phi_rad"}`` (``docs/output-format.md``)."""
+        return {"x": float(self.x), "y": float(self.y), "phi_rad": float(self.phi)}
+
 
 @dataclass(frozen=True)
 class ContactSpec:
@@ -141,6 +147,13 @@ class ContactSpec:
         """Identity of the contact, independent of its friction coefficient."""
         return (self.type, self.mobile_index, self.fixed, self.fixed_index)
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form, with the problem file's keys: ``label``, ``type``, the mobile feature's key
+        (``mobile_vertex`` or ``mobile_edge``), ``fixed``, the fixed feature's key, ``mu``."""
+        mk, fk = KINDS[self.type].file_keys
+        return {"label": self.label(), "type": self.type, mk: int(self.mobile_index), "fixed": int(self.fixed),
+                fk: int(self.fixed_index), "mu": float(self.mu)}
+
 
 @dataclass(frozen=True)
 class CommandSpec:
@@ -158,6 +171,10 @@ class CommandSpec:
             raise InputError(f"CommandSpec.beta must be two numbers > 0, got {show(self.beta)}")
         for k, b in enumerate(self.beta):
             check_number(b, f"CommandSpec.beta[{k}]", 0.0, lo_open=True)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: ``speed``, ``push`` [length/s], ``beta``."""
+        return {"speed": float(self.speed), "push": float(self.push), "beta": [float(b) for b in self.beta]}
 
 
 @dataclass(frozen=True)
@@ -194,10 +211,26 @@ class Uncertainty:
             mu = (mu_nominal - s * (mu_nominal - lo), mu_nominal + s * (hi - mu_nominal))
         return Uncertainty(mu, s * self.normal_angle, s * self.position)
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: ``mu`` (``[lo, hi]`` or None), ``normal_angle_rad``, ``position`` [length]."""
+        return {"mu": None if self.mu is None else [float(x) for x in self.mu],
+                "normal_angle_rad": float(self.normal_angle), "position": float(self.position)}
 
-@dataclass(frozen=True)
+
+def _upcall(target: str) -> Any:
+    """The function ``"module:name"`` of a higher layer, imported when called, never at import time: the
+    conveniences a person calls on a :class:`Problem` (:meth:`Problem.build`, :meth:`Problem.summary`,
+    :meth:`Problem._repr_html_`) are implemented where their work lives (docs/architecture.md, "Conveniences")."""
+    import importlib
+
+    module, _, name = target.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@dataclass(frozen=True, repr=False)
 class Problem:
-    """A validated contact problem. Build it with :func:`synth.load_problem` or :func:`synth.make_problem`.
+    """A validated contact problem. Build it with :func:`synth.load_problem`, :func:`synth.make_problem` or
+    :meth:`Problem.build`.
 
     Attributes
     ----------
@@ -221,6 +254,10 @@ class Problem:
         True when ``contacts`` were detected rather than listed.
     command : CommandSpec
     uncertainty : Uncertainty or None
+    name, path : str
+        Labels.
+    units : Units
+        The units of its numbers (the ``[units]`` table; unnamed by default). They label outputs only.
     """
 
     mobile: Polygon
@@ -237,6 +274,95 @@ class Problem:
     uncertainty: Uncertainty | None = None
     name: str = ""
     path: str = "<data>"
+    units: Units = field(default_factory=Units)
+
+    @classmethod
+    def build(cls, *, mobile: Any, fixed: Any, start: Any, goal: Any, mu: float, contacts: Any = None,
+              damping: Any = None, command: Any = None, uncertainty: Any = None, rho: float | None = None,
+              units: Any = None, name: str = "") -> Problem:
+        """A validated problem from Python objects, with the problem file's defaults for what is left out.
+
+        ``mobile``: a :class:`Polygon` or an ``(n, 2)`` array of vertices in {T} (counter-clockwise); ``fixed``: a
+        list of them in {W} (or one); ``start``, ``goal``: :class:`Pose`, ``(x, y, phi)`` or a dict; ``mu``: the
+        friction coefficient; ``contacts``: :class:`ContactSpec` or file-shaped dicts (default: detected at the
+        start); ``damping``: ``b``, a 3x3 ``B`` in ``(x, y, q)`` or ``{"translational": N s/m, "rotational":
+        N m s/rad}`` (default ``B = I``); ``command``: :class:`CommandSpec` or a dict (default speed 1, push 1);
+        ``uncertainty``: :class:`Uncertainty`, a dict or None; ``rho`` (default: the radius of gyration); ``units``:
+        :class:`Units` or ``{"length": "m", "force": "N"}``.
+
+        Every check of a problem file applies (``docs/problem-format.md``); a failure raises
+        :class:`~synth.errors.ProblemFileError` naming ``Problem.build`` and the field.
+        """
+        result: Problem = _upcall("synth.io.problem_file:build_problem")(
+            mobile=mobile, fixed=fixed, start=start, goal=goal, mu=mu, contacts=contacts, damping=damping,
+            command=command, uncertainty=uncertainty, rho=rho, units=units, name=name)
+        return result
+
+    def __repr__(self) -> str:
+        s, g = self.start, self.goal
+        contacts = ", ".join(c.label() for c in self.contacts) or "none"
+        extra = "" if self.uncertainty is None else ", uncertain"
+        return (f"Problem({self.name or self.path!r}, contacts [{contacts}], mu {self.mu:g}, start ({s.x:.4g}, "
+                f"{s.y:.4g}, {s.phi:.4g}), goal ({g.x:.4g}, {g.y:.4g}, {g.phi:.4g}){extra})")
+
+    def summary(self) -> str:
+        """What ``synth check`` prints: polygons, rho, damping, start and goal, each contact with its gap at the
+        start, and whether the goal is on the contacts."""
+        text: str = _upcall("synth.report.text:problem_summary")(self)
+        return text
+
+    def _repr_html_(self) -> str:
+        """The summary as an HTML table (Jupyter)."""
+        html: str = _upcall("synth.report.text:problem_html")(self)
+        return html
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (``docs/output-format.md``, ``problem`` in ``synth check --json``)."""
+        return {"name": self.name, "path": self.path, "mu": float(self.mu), "rho": float(self.rho),
+                "rho_defaulted": bool(self.rho_defaulted), "size": float(self.size),
+                "damping": [[float(x) for x in row] for row in np.asarray(self.damping)],
+                "damping_isotropic": self.isotropic_damping,
+                "mobile": {"vertices": self.mobile.vertices.tolist()},
+                "fixed": [{"vertices": f.vertices.tolist()} for f in self.fixed],
+                "start": self.start.to_dict(), "goal": self.goal.to_dict(),
+                "contacts": [c.to_dict() for c in self.contacts], "contacts_detected": bool(self.contacts_detected),
+                "command": self.command.to_dict(),
+                "uncertainty": None if self.uncertainty is None else self.uncertainty.to_dict(),
+                "units": self.units.to_dict()}
+
+    def goal_check(self) -> GoalCheck:
+        """Where the goal is relative to the listed contacts' C-faces (:mod:`synth.model.goal`)."""
+        g = self.goal
+        return check_goal(self.mobile, self.fixed, self.contacts, (g.x, g.y, g.phi), self.tol)
+
+    def with_goal_on_contacts(self) -> Problem:
+        """A copy whose goal lies on the contacts' C-face (one contact) or C-edge (two): the goal's orientation
+        kept, its position moved the least (:mod:`synth.model.goal`). ``self`` when the goal is already on them.
+
+        Raises
+        ------
+        IllPosedError
+            When the C-faces do not meet at the goal's orientation, or the moved goal overlaps a fixed polygon.
+        """
+        from dataclasses import replace
+
+        from synth.errors import IllPosedError
+        from synth.model.overlap import penetration
+
+        gc = self.goal_check()
+        if gc.on_contacts:
+            return self
+        if gc.projected is None:
+            raise IllPosedError(f"{self.path}: the contacts' C-faces do not meet at the goal's orientation "
+                                f"phi = {self.goal.phi:.6g}: there is no goal on them to move to")
+        goal = Pose(*gc.projected)
+        world = self.mobile.transformed(goal.x, goal.y, goal.phi)
+        for i, f in enumerate(self.fixed):
+            why = penetration(world, f.vertices, self.tol)
+            if why is not None:
+                raise IllPosedError(f"{self.path}: the goal moved onto the contacts, ({goal.x:.6g}, {goal.y:.6g}, "
+                                    f"{goal.phi:.6g}), overlaps fixed[{i}]; choose a goal on the contacts by hand")
+        return replace(self, goal=goal)
 
     @cached_property
     def size(self) -> float:

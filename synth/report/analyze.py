@@ -43,6 +43,7 @@ def _command_info(problem: Any, method: str, v_t_desired: Any, modes_desired: Se
         info.error = ErrorInfo.of(a.error)
         return info, None
     cmd = a.command
+    info.document = a.to_dict()
     info.v_c, info.v_t, info.v_f = _floats(cmd.v_c), _floats(cmd.v_t), _floats(cmd.v_f)
     info.desired_modes = list(cmd.desired_modes)
     info.details = {k: v for k, v in cmd.details.items() if k in ("edges", "scenarios", "robust", "beta",
@@ -87,7 +88,8 @@ def _sim_info(problem: Any, method: str, solver: str | None) -> tuple[SimInfo, A
         info.error = ErrorInfo.of(exc)
         info.seconds = time.perf_counter() - t0
         return info, None
-    s = res.summary()
+    s = res.to_dict()
+    info.document = s
     info.reached_goal = res.reached_goal
     info.reason, info.message = res.reason, res.message
     info.final_error = float(res.final_error)
@@ -148,8 +150,11 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
         rep.load_error = ErrorInfo.of(exc)
         return
     rep.name = problem.name or rep.name
-    rep.contacts = [f"{c.describe()} (mu {c.mu:g})" for c in problem.contacts]
+    rep.contacts = [f"{c.label()}: {c.describe()} (mu {c.mu:g})" for c in problem.contacts]
     rep.contact_types = [c.type for c in problem.contacts]
+    rep.contact_labels = [c.label() for c in problem.contacts]
+    rep.contact_specs = [c.to_dict() for c in problem.contacts]
+    rep.units = problem.units.to_dict()
     rep.rho = float(problem.rho)
     rep.damping = [[float(x) for x in row] for row in np.asarray(problem.damping)]
     rep.isotropic_damping = problem.isotropic_damping
@@ -160,8 +165,7 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
     rep.command = {"speed": c.speed, "push": c.push, "beta": list(c.beta)}
     u = problem.uncertainty
     if u is not None:
-        rep.uncertainty = {"mu": None if u.mu is None else list(u.mu), "normal_angle": u.normal_angle,
-                           "position": u.position}
+        rep.uncertainty = u.to_dict()
     state = contact_state(problem)
     v_t = None
     try:
@@ -188,24 +192,33 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
         _draw(rep, problem, v_t, cmds, results)
 
 
-def _draw(rep: ProblemReport, problem: Any, v_t: Any, cmds: dict[str, Any], results: dict[str, Any]) -> None:
-    from synth.report import plot
-
-    def attempt(name: str, make: Callable[[], Any]) -> None:
-        try:
-            rep.images[name] = plot.figure_png(make())
-        except Exception as exc:  # noqa: BLE001 - a picture that fails is reported, not fatal
-            rep.image_errors[name] = f"{type(exc).__name__}: {exc}"
+def figures(problem: Any, v_t: Any, cmds: dict[str, Any], results: dict[str, Any]) -> dict[str, Callable[[], Any]]:
+    """The report's pictures of one problem, by name, each a function that draws its matplotlib figure: the contact
+    situation with the commands (``situation``), and per closed-loop run its path (``sim-<method>``) and time plots
+    (``time-<method>``). Every figure has axis units, a legend and a caption (:mod:`synth.report.plot`)."""
+    from synth.report import plot, timeplot
 
     def situation() -> Any:
         fig = plot.draw_contact_situation(problem)
-        arrows = [] if v_t is None else [("v_t (desired)", v_t, "#000000")]
+        arrows = [] if v_t is None else [("v_t (desired motion)", v_t, "#000000")]
         colors = {"closed-form": "#1f77b4", "qp": "#9467bd", "max-margin": "#2ca02c", "paper-literal": "#8c564b"}
         arrows += [(f"v_c {LABELS[k]}", c.v_c, colors[k]) for k, c in cmds.items() if c is not None]
         plot.draw_command_arrows(fig.axes[0], problem, arrows)
         return fig
 
-    attempt("situation", situation)
+    out: dict[str, Callable[[], Any]] = {"situation": situation}
     for method, res in results.items():
         if res is not None:
-            attempt(f"sim-{method}", functools.partial(plot.draw_simulation, problem, res))
+            out[f"sim-{method}"] = functools.partial(plot.draw_simulation, problem, res)
+            out[f"time-{method}"] = functools.partial(timeplot.draw_time_plots, problem, res)
+    return out
+
+
+def _draw(rep: ProblemReport, problem: Any, v_t: Any, cmds: dict[str, Any], results: dict[str, Any]) -> None:
+    from synth.report import plot
+
+    for name, make in figures(problem, v_t, cmds, results).items():
+        try:
+            rep.images[name] = plot.figure_png(make())
+        except Exception as exc:  # noqa: BLE001 - a picture that fails is reported, not fatal
+            rep.image_errors[name] = f"{type(exc).__name__}: {exc}"

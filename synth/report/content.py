@@ -27,112 +27,8 @@ import math
 from collections.abc import Callable
 
 from synth.report.document import Block, Bullets, Cell, Figure, Figures, Heading, Para, Pre, Side, Table
-from synth.report.format import _angle, _mark, _modes, _norm, _sub, num, pct, vec
+from synth.report.format import _angle, _mark, _modes, _norm, _sub, num, pct, tiny, vec
 from synth.report.results import LABELS, SIM_METHODS, CommandInfo, ProblemReport, Report, SimInfo, image_file
-
-# --------------------------------------------------------------------------------------------
-# Plain-data results (picklable, JSON-ready apart from the pictures)
-# --------------------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-# --------------------------------------------------------------------------------------------
-# Analysis of one problem (runs in a worker process)
-# --------------------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-# --------------------------------------------------------------------------------------------
-# Running over many problems
-# --------------------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-# --------------------------------------------------------------------------------------------
-# Document model, shared by the HTML and Markdown renderings
-# --------------------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-# Number formatting ---------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 # Summary --------------------------------------------------------------------------------------
 
@@ -152,6 +48,11 @@ def _forward_cell(c: CommandInfo, key: str) -> Cell:
     return Cell(text, cls, "; ".join(_modes(s.modes) for s in c.solutions), key)
 
 
+def _zero(v: float | None) -> bool:
+    """A margin that is zero (or rounding noise at zero): highlighted, nothing can go wrong before it fails."""
+    return v is not None and abs(float(v)) <= 1e-12
+
+
 def _margin_cell(c: CommandInfo, name: str, key: str, fmt: str = ".3g") -> Cell:
     if not c.ok:
         return Cell("error", "err", c.error.short() if c.error else "", key)
@@ -159,14 +60,15 @@ def _margin_cell(c: CommandInfo, name: str, key: str, fmt: str = ".3g") -> Cell:
         return Cell("error", "err", c.margins_error.short(), key)
     m = c.margins
     if m is None or not m["holds"]:
-        return Cell("not guaranteed", "bad", "the outcome at the nominal state is not unique and desired", key)
+        return Cell("not guaranteed", "bad zero", "the outcome at the nominal state is not unique and desired", key)
     v = m[name]
     if name == "mu_interval":
         lo, hi = (0.0 if abs(x) < 1e-12 else x for x in v)  # rounding noise of the exact interval
-        return Cell(f"[{num(lo, '.2g')}, {num(hi, '.2g')}]", "num", "unique and desired throughout", key)
+        return Cell(f"[{num(lo, '.2g')}, {num(hi, '.2g')}]", "num zero" if hi - lo <= 1e-12 else "num",
+                    "unique and desired throughout", key)
     if v is None:
-        return Cell("-", "", "", key)
-    return Cell(num(v, fmt), "num", "", key, float(v))
+        return Cell("none", "", "does not apply", key)
+    return Cell(num(v, fmt), "num zero" if _zero(v) else "num", "zero: no margin" if _zero(v) else "", key, float(v))
 
 
 def _sim_cell(p: ProblemReport, method: str, key: str) -> Cell:
@@ -179,11 +81,13 @@ def _sim_cell(p: ProblemReport, method: str, key: str) -> Cell:
     return Cell(text, "ok" if s.reached_goal else "bad", s.message, key, s.final_error)
 
 
+CF, QP, MM = "closed-form", "qp", "max-margin"
 SUMMARY_COLUMNS = ["problem", "contacts", "desired modes", "|\u0394v_c|", "relative", "|\u0394v_c|",
-                   "motion off v_t"] + ["CF", "QP"] + ["CF", "QP", "MM"] + ["CF", "QP"] * 5
-SUMMARY_GROUPS = [("", 3), ("QP vs closed form", 2), ("paper-literal vs corrected", 2), ("forward model", 2),
-                  ("certified scale", 3), ("min normal force", 2), ("\u03bc interval", 2),
-                  ("normal-angle tol. (rad)", 2), ("position tol.", 2), ("closed loop, final error", 2)]
+                   "motion off v_t"] + [CF, QP] + [CF, QP, MM] + [CF, QP] * 5
+SUMMARY_GROUPS = [("", 3), ("qp vs closed-form", 2), ("paper-literal vs closed-form", 2),
+                  ("forward model at the start", 2), ("certified scale", 3), ("min normal force", 2),
+                  ("\u03bc interval", 2), ("normal-angle tol. [rad]", 2), ("position tol.", 2),
+                  ("closed loop: goal, final error", 2)]
 
 
 def summary_table(report: Report) -> Table:
@@ -206,7 +110,7 @@ def summary_table(report: Report) -> Table:
         dl, rl = p.literal_difference()
         ld, lr = p.literal_deviation()
         if p.literal.ok:
-            lit = Cell(f"{num(dl, '.3g')} ({pct(rl)})", "num wrap", "|v_c(paper-literal) \u2212 v_c(closed form)|",
+            lit = Cell(f"{tiny(dl, '.3g')} ({pct(rl)})", "num wrap", "|v_c(paper-literal) \u2212 v_c(closed-form)|",
                        "literal_dvc", dl)
             dev = Cell(f"{num(ld, '.3g')} ({pct(lr)})", "num wrap" if not math.isnan(ld) else "bad",
                        "max |v_o \u2212 v_t| of the paper-literal command's forward motion", "literal_dev", ld)
@@ -214,16 +118,16 @@ def summary_table(report: Report) -> Table:
             assert p.literal.error is not None
             lit = Cell(f"error: {p.literal.error.kind}", "err", p.literal.error.message, "literal_dvc")
             dev = Cell("-", "", "", "literal_dev")
-        diff = (Cell(num(dq, ".3g"), "num", "", "dvc_abs", dq) if not math.isnan(dq)
+        diff = (Cell(tiny(dq, ".3g"), "num", "", "dvc_abs", dq) if not math.isnan(dq)
                 else Cell("-", "err" if not (p.qp.ok and p.closed_form.ok) else "", "", "dvc_abs"))
         modes = (Cell(_modes(p.desired_modes), "wrap", "", "modes") if p.desired_error is None
                  else Cell(f"error: {p.desired_error.kind}", "err", p.desired_error.message, "modes"))
-        row = [name, Cell(", ".join(p.contact_types) or "none", "", "; ".join(p.contacts), "contacts"), modes,
+        row = [name, Cell(", ".join(p.contact_labels) or "none", "wrap", "; ".join(p.contacts), "contacts"), modes,
                diff, Cell(pct(rq), "num", "", "dvc_rel", rq if not math.isnan(rq) else None), lit, dev,
                _forward_cell(p.closed_form, "forward_cf"), _forward_cell(p.qp, "forward_qp")]
         row += [_margin_cell(c, "certified_scale", f"scale_{k}") for c, k in
                 ((p.closed_form, "cf"), (p.qp, "qp"), (p.max_margin, "mm"))]
-        for name_, key in (("min_normal_force", "fn"), ("mu_interval", "mu"), ("normal_angle", "angle"),
+        for name_, key in (("min_normal_force", "fn"), ("mu_interval", "mu"), ("normal_angle_rad", "angle"),
                            ("position", "position")):
             row += [_margin_cell(p.closed_form, name_, f"{key}_cf"), _margin_cell(p.qp, name_, f"{key}_qp")]
         row += [_sim_cell(p, "closed-form", "sim_cf"), _sim_cell(p, "qp", "sim_qp")]
@@ -249,7 +153,7 @@ def _problem_table(p: ProblemReport) -> Table:
                                        f"{vec(cm['beta'], 'g')}")])
     u = p.uncertainty
     rows.append([Cell("uncertainty"), Cell("none" if u is None else
-                                           f"mu {u['mu']}, normal angle \u00b1{num(u['normal_angle'], 'g')} rad, "
+                                           f"mu {u['mu']}, normal angle \u00b1{num(u['normal_angle_rad'], 'g')} rad, "
                                            f"position \u00b1{num(u['position'], 'g')}")])
     rows.append([Cell("desired motion v_t"), Cell(vec(p.desired_v_t) if p.desired_error is None
                                                   else f"error: {p.desired_error.short()}",
@@ -269,7 +173,7 @@ def _errors_of(*cmds: CommandInfo) -> list[Block]:
 
 def _commands_blocks(p: ProblemReport) -> list[Block]:
     cf, qp = p.closed_form, p.qp
-    blocks: list[Block] = [Heading(3, "Commands: closed form and QP", f"{p.slug}-commands")]
+    blocks: list[Block] = [Heading(3, "Commands: closed-form and qp", f"{p.slug}-commands")]
     rows = []
     for q in ("v_c", "v_t", "v_f"):
         a, b = getattr(cf, q), getattr(qp, q)
@@ -277,8 +181,8 @@ def _commands_blocks(p: ProblemReport) -> list[Block]:
     dq, rq = p.qp_difference()
     rows.append([Cell("|v_c|"), Cell(num(_norm(cf.v_c)) if cf.v_c else "-", "num"),
                  Cell(num(_norm(qp.v_c)) if qp.v_c else "-", "num"),
-                 Cell(f"|\u0394v_c| = {num(dq, '.4g')} ({pct(rq)})", "num", "", "dvc_abs", dq)])
-    blocks.append(Table(["", "closed form", "QP", "QP \u2212 closed form"], rows, cls="cmp"))
+                 Cell(f"|\u0394v_c| = {tiny(dq, '.4g')} ({pct(rq)})", "num", "", "dvc_abs", dq)])
+    blocks.append(Table(["", CF, QP, "qp \u2212 closed-form"], rows, cls="cmp"))
     blocks += _errors_of(cf, qp)
     notes = []
     if cf.ok and cf.details.get("edges"):
@@ -315,11 +219,12 @@ def _literal_blocks(p: ProblemReport) -> list[Block]:
     for q in ("v_c", "v_t", "v_f"):
         a, b = getattr(cf, q), getattr(lit, q)
         rows.append([Cell(q), Cell(vec(b), "vec"), Cell(vec(a), "vec"), Cell(vec(_sub(b, a), "+.3g"), "vec")])
-    blocks.append(Table(["", "paper-literal", "closed form (corrected)", "literal \u2212 corrected"], rows, cls="cmp"))
+    blocks.append(Table(["", "paper-literal", "closed-form (corrected)", "paper-literal \u2212 closed-form"], rows,
+                        cls="cmp"))
     blocks += _errors_of(cf)
     dl, rl = p.literal_difference()
     ld, lr = p.literal_deviation()
-    items = [f"|\u0394v_c| = {num(dl, '.4g')} ({pct(rl)} of the corrected command)"]
+    items = [f"|\u0394v_c| = {tiny(dl, '.4g')} ({pct(rl)} of the corrected command)"]
     if lit.v_t and p.desired_v_t:
         ang = _angle(lit.v_t, p.desired_v_t)
         items.append(f"its desired motion v_t is off the corrected one by {num(math.degrees(ang), '.3g')}\u00b0 "
@@ -332,9 +237,10 @@ def _literal_blocks(p: ProblemReport) -> list[Block]:
             items.append(f"{which}v_o is {num(math.degrees(s.angle), '.3g')}\u00b0 off the direction of v_t, "
                          f"at {num(s.speed_ratio, '.4g')} times its speed")
         got = [_modes(s.modes) for s in lit.solutions]
-        items.append(f"modes: {' or '.join(got)} (desired {_modes(p.desired_modes)}) "
-                     + (_mark(lit.desired_ok) + (" the desired modes are kept" if lit.desired_ok
-                                                 else " the desired modes are lost")))
+        kept = ("\u2713 the desired modes are kept" if lit.guaranteed else
+                "\u2717 the desired modes are one of several possible outcomes (not guaranteed)" if lit.desired_ok
+                else "\u2717 the desired modes are lost")
+        items.append(f"modes: {' or '.join(got)} (desired {_modes(p.desired_modes)}) {kept}")
     elif lit.status:
         items.append(f"forward model: {lit.status} (no quasi-static motion)")
     blocks.append(Bullets(items))
@@ -358,8 +264,8 @@ def _forward_blocks(p: ProblemReport) -> list[Block]:
             tags = (" [velocity family]" if s.velocity_family else "") + (" [forces indeterminate]"
                                                                            if s.indeterminate else "")
             rows.append([Cell(LABELS[c.method] if j == 0 else ""),
-                         Cell(f"{c.status} {_mark(c.desired_ok)}" if j == 0 else "",
-                              "ok" if c.status == "unique" and c.desired_ok else "bad"),
+                         Cell(f"{c.status} {_mark(c.guaranteed)}" if j == 0 else "",
+                              "ok" if c.guaranteed else "bad"),
                          Cell(_modes(s.modes) + tags), Cell(vec(s.v_o), "vec"), Cell(vec(s.lam_n), "vec"),
                          Cell(vec(s.lam_t), "vec"), Cell(num(s.deviation, ".3g"), "num")])
     blocks.append(Table(["command", "status", "modes", "v_o", "\u03bb_n", "\u03bb_t", "|v_o \u2212 v_t|"], rows,
@@ -369,7 +275,7 @@ def _forward_blocks(p: ProblemReport) -> list[Block]:
 
 MARGIN_ROWS = [("holds", "guaranteed (unique, desired modes)"), ("exists", "desired solution exists"),
                ("unique", "outcome unique"), ("certified_scale", "certified scale of the uncertainty set"),
-               ("mu_interval", "\u03bc interval (guaranteed)"), ("normal_angle", "normal-angle tolerance (rad)"),
+               ("mu_interval", "\u03bc interval (guaranteed)"), ("normal_angle_rad", "normal-angle tolerance [rad]"),
                ("position", "position tolerance"), ("mu_interval_exists", "\u03bc interval (desired solution exists)"),
                ("min_normal_force", "min normal force"), ("sliding_speed_margin", "sliding-speed margin"),
                ("stick_friction_margin", "stick friction reserve \u03bc\u03bb_n \u2212 |\u03bb_t|")]
@@ -386,10 +292,13 @@ def _margin_value(c: CommandInfo, key: str) -> Cell:
     if isinstance(v, bool):
         return Cell(_mark(v) + (" yes" if v else " no"), "ok" if v else "bad")
     if key in ("mu_interval", "mu_interval_exists"):
-        return Cell(f"[{num(v[0], '.4g')}, {num(v[1], '.4g')}]", "num")
+        if v[0] is None or v[1] is None:
+            return Cell("none (not guaranteed)" if key == "mu_interval" else "none (no desired solution)", "num zero")
+        return Cell(f"[{num(v[0], '.4g')}, {num(v[1], '.4g')}]", "num zero" if v[1] - v[0] <= 1e-12 else "num")
     if v is None:
-        return Cell("-")
-    return Cell(num(v, ".4g"), "num", "", key, float(v))
+        return Cell({"stick_friction_margin": "none (no contact sticks)",
+                     "sliding_speed_margin": "none (no contact slides)"}.get(key, "-"))
+    return Cell(num(v, ".4g"), "num zero" if _zero(v) else "num", "", key, float(v))
 
 
 def _margins_blocks(p: ProblemReport) -> list[Block]:
@@ -399,12 +308,12 @@ def _margins_blocks(p: ProblemReport) -> list[Block]:
     which = ""
     if cs is not None:
         which = (" The certified scale is of " + ("the default set" if cs["default"] else "the problem's [uncertainty]")
-                 + f" (\u03bc {cs['mu']}, normal angle \u00b1{num(cs['normal_angle'], 'g')} rad, position "
+                 + f" (\u03bc {cs['mu']}, normal angle \u00b1{num(cs['normal_angle_rad'], 'g')} rad, position "
                  f"\u00b1{num(cs['position'], 'g')}): the largest s such that every plant in s times it has a unique "
                  "outcome in the desired modes.")
     blocks: list[Block] = [
         Heading(3, "Margins", f"{p.slug}-margins"),
-        Table(["margin", "closed form", "QP", "max-margin"], rows, cls="cmp"),
+        Table(["margin", CF, QP, MM], rows, cls="cmp"),
         Para("Every margin is a guarantee: inside it the forward model's outcome is unique and in the desired "
              "modes (the tolerated error on every contact normal and contact position, independently, \u00b1, "
              "and the friction coefficients, all contacts together)." + which, "note")]
@@ -458,17 +367,23 @@ def _sim_blocks(p: ProblemReport) -> list[Block]:
                                                + (f"; ... {len(s.mode_changes) - 6} more"
                                                   if len(s.mode_changes) > 6 else ""))),
             row("run time", lambda s: Cell(f"{s.seconds:.2f} s", "num"))]
-    blocks.append(Table(["", "closed form", "QP"], rows, cls="cmp"))
+    blocks.append(Table(["", CF, QP], rows, cls="cmp"))
     qs = p.sims.get("qp")
     blocks.append(Para("Both runs recompute their command at every control step from the measured pose; the "
                        "forward model with every detected contact is the plant (pessimistic rule: of several "
                        "outcomes, the slowest)." + (" The QP is synthesized over the uncertainty set at every "
                                                      "step, as in the tables above." if qs and qs.robust else ""),
                        "note"))
-    figs = [Figure(p.images[f"sim-{m}"], f"img/{image_file(p, f'sim-{m}')}", f"closed loop, {LABELS[m]}")
+    figs = [Figure(p.images[f"sim-{m}"], f"img/{image_file(p, f'sim-{m}')}",
+                   f"closed loop, {LABELS[m]}: the object along its path, the goal (dashed) and the contact forces")
             for m in SIM_METHODS if f"sim-{m}" in p.images]
     if figs:
         blocks.append(Figures(figs))
+    times = [Figure(p.images[f"time-{m}"], f"img/{image_file(p, f'time-{m}')}",
+                    f"closed loop, {LABELS[m]}, against time: commanded vs actual velocity, contact forces and modes")
+             for m in SIM_METHODS if f"time-{m}" in p.images]
+    if times:
+        blocks.append(Figures(times))
     return blocks
 
 
@@ -548,11 +463,19 @@ def document(report: Report) -> list[Block]:
              "Determining compliant motions for planar assembly tasks in the presence of friction.", "lead"),
         Heading(2, "Summary", "summary"),
         summary_table(report),
-        Para("CF: closed form; MM: the max-margin command; |\u0394v_c| in length/s. Forward model: status of the "
-             "predicted outcome at the start, \u2713 only when it is unique and in the desired modes (a guarantee). "
-             "Margins are guarantees for the desired modes; the certified scale is the largest multiple of the "
-             "uncertainty set (the default set without [uncertainty]) over which the outcome stays guaranteed. Closed "
-             "loop: \u2713 when the goal is reached, and the final distance |p \u2212 p2| in (x, y, q). "
+        Para("Methods: closed-form (the paper's Props. 5-8, errata corrected), qp (the command QP, robust over the "
+             "file's [uncertainty]; the default of synth command, simulate and task), max-margin (the largest "
+             "certified uncertainty scale within the push budget), paper-literal (the closed form exactly as "
+             "printed). Contacts: type A is an edge of the mobile object against a vertex of a fixed object, type B "
+             "a vertex of the mobile object against an edge of a fixed object; a label such as B v0|f0.e2 reads the "
+             "type, the mobile feature (v vertex, e edge, and its index), then after '|' the fixed polygon f0 and its "
+             "feature.", "note"),
+        Para("|\u0394v_c| in length/s; differences below 1e-12 are rounding and read < 1e-12. Forward model: the "
+             "status of the predicted outcome at the start, \u2713 only when it is unique and in the desired modes "
+             "(a guarantee; an ambiguous outcome never is). Margins are guarantees for the desired modes; a zero "
+             "margin is highlighted; the certified scale is the largest multiple of the uncertainty set (the default "
+             "set without [uncertainty]) over which the outcome stays guaranteed. Closed loop: \u2713 when the goal "
+             "is reached, and the final distance |p \u2212 p2| in (x, y, q). "
              f"Friction intervals are searched up to \u03bc = {MU_MAX:g}.", "note"),
     ]
     obs = observations(report)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-TITLE = "synth: closed form vs QP vs the printed paper"
+TITLE = "synth: closed-form vs qp vs paper-literal (the printed paper)"
 
 
 @dataclass

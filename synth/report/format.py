@@ -27,10 +27,23 @@ def vec(v: Sequence[float] | None, fmt: str = "+.4g") -> str:
     return "(" + ", ".join(num(x, fmt) for x in v) + ")"
 
 
+#: Below this, a difference between two computed vectors is rounding (machine zero): printed ``< 1e-12``.
+MACHINE_ZERO = 1e-12
+
+
+def tiny(x: float | None, fmt: str = ".4g") -> str:
+    """:func:`num`, with a nonzero value below :data:`MACHINE_ZERO` printed ``< 1e-12`` (rounding, not a digit)."""
+    if x is not None and not math.isnan(x) and 0 < abs(x) < MACHINE_ZERO:
+        return "< 1e-12"
+    return num(x, fmt)
+
+
 def pct(x: float) -> str:
-    """A ratio as a percentage."""
+    """A ratio as a percentage; a ratio below :data:`MACHINE_ZERO` is rounding and reads ``< 1e-12``."""
     if math.isnan(x):
         return "-"
+    if 0 < abs(x) < MACHINE_ZERO:
+        return "< 1e-12"
     return num(100 * x, ".0f" if abs(100 * x) >= 10 else ".2g") + "\u00a0%"
 
 

@@ -33,6 +33,7 @@ th, td { border: 1px solid var(--line); padding: .25rem .45rem; vertical-align: 
 th { background: var(--head); font-weight: 600; }
 table.summary { font-size: 12px; }
 table.summary th { text-align: center; padding: .2rem .25rem; }
+table.summary thead tr:last-child th { white-space: nowrap; }
 table.summary td { white-space: nowrap; padding: .2rem .25rem; }
 table.summary td.num { font-size: 11px; letter-spacing: -.02em; }
 table.summary td.wrap { white-space: normal; min-width: 4.5em; }
@@ -45,6 +46,7 @@ td.num, td.vec { font-variant-numeric: tabular-nums; font-family: ui-monospace, 
 td.ok { color: var(--ok); }
 td.bad { color: var(--bad); }
 td.err { color: var(--err); font-weight: 600; white-space: normal !important; }
+td.zero { background: #fde2e1; color: #8a1c1c; font-weight: 600; }
 td.name a { font-weight: 600; color: #0b4f9c; text-decoration: none; }
 .figs { display: flex; flex-wrap: wrap; gap: 1rem; align-items: flex-start; }
 figure { margin: .3rem 0; flex: 0 1 580px; max-width: 100%; }

@@ -11,8 +11,9 @@ from typing import Any
 
 from synth.report.format import _norm, _sub, num
 
-#: Labels of the three commands.
-LABELS = {"closed-form": "closed form", "qp": "QP", "max-margin": "max-margin", "paper-literal": "paper-literal"}
+#: How the report names each method: the method names themselves, one vocabulary with the command line, the API and
+#: every file (``docs/output-format.md``).
+LABELS = {"closed-form": "closed-form", "qp": "qp", "max-margin": "max-margin", "paper-literal": "paper-literal"}
 
 
 @dataclass
@@ -74,6 +75,8 @@ class CommandInfo:
     margins: dict[str, Any] | None = None
     margins_error: ErrorInfo | None = None
     details: dict[str, Any] = field(default_factory=dict)
+    #: The command's document (``Assessment.to_dict``, as in ``synth command --json``), for ``report.json``.
+    document: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -103,6 +106,8 @@ class SimInfo:
     mode_changes: list[str] = field(default_factory=list)
     seconds: float = 0.0
     robust: bool = False
+    #: The run's document (``SimulationResult.to_dict``, as in ``synth simulate --json``), for ``report.json``.
+    document: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -124,6 +129,9 @@ class ProblemReport:
     internal_error: str | None = None
     contacts: list[str] = field(default_factory=list)
     contact_types: list[str] = field(default_factory=list)
+    contact_labels: list[str] = field(default_factory=list)
+    contact_specs: list[dict[str, Any]] = field(default_factory=list)
+    units: dict[str, Any] = field(default_factory=dict)
     rho: float = math.nan
     damping: list[list[float]] = field(default_factory=list)
     isotropic_damping: float | None = None

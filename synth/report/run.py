@@ -5,20 +5,18 @@ atomically with a manifest."""
 from __future__ import annotations
 
 import functools
-import json
-import math
 import os
 import sys
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from synth.io.outputs import OutputDir
 
+from synth.io.serialize import dumps
 from synth.report.analyze import analyze_problem
 from synth.report.content import document
 from synth.report.document import TITLE, Para
@@ -152,42 +150,73 @@ def write_report(report: Report, out_dir: str | Path | OutputDir) -> dict[str, P
         note = report.partial_note()
         title = f"{TITLE} ({note})"
         doc.insert(0, Para(f"{note}: the run was interrupted; the problems not analysed are missing.", "error"))
-    js = {"partial": report.partial, "problems_total": len(report.problems) if report.total is None else report.total,
-          **report_json(report)}
     files = {"html": out.write_text("index.html", render_html(doc, title=title)),
              "markdown": out.write_text("report.md", render_markdown(doc, title=title)),
-             "json": out.write_text("report.json", json.dumps(js, indent=1, allow_nan=False) + "\n")}
+             "json": out.write_text("report.json", dumps(report_document(report), indent=1) + "\n")}
     report.files = files
     return files
 
 
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, float):
-        if math.isnan(x):
-            return None
-        if math.isinf(x):
-            return "inf" if x > 0 else "-inf"
-        return x
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    return x
+def _error(e: Any) -> Any:
+    return None if e is None else {"kind": e.kind, "message": e.message}
 
 
-def report_json(report: Report) -> dict[str, Any]:
-    """The report's numbers (``nan`` -> ``null``, infinities as strings); pictures by file name."""
+def _command_json(c: Any) -> dict[str, Any]:
+    """One method's command in ``report.json``: the document of ``synth command --json`` (method, vectors, twists,
+    ``predicted.{status, solutions}``, margins, guaranteed) and how its motion compares with the desired one."""
+    if c.error is not None:
+        return {"method": c.method, "error": c.error.short(), "guaranteed": False}
+    d = dict(c.document) or {"method": c.method}
+    d["desired_ok"] = c.desired_ok
+    d["deviation"] = c.deviation
+    d["motion_vs_desired"] = [{"deviation": s.deviation, "angle_rad": s.angle, "speed_ratio": s.speed_ratio}
+                              for s in c.solutions]
+    if c.margins_error is not None:
+        d["margins_error"] = c.margins_error.short()
+    return d
+
+
+def _sim_json(s: Any) -> dict[str, Any]:
+    if s.error is not None:
+        return {"method": s.method, "error": s.error.short(), "reached_goal": False, "robust": s.robust}
+    return {**s.document, "robust": s.robust, "final_error_relative": s.final_error_relative,
+            "wall_time_s": s.seconds}
+
+
+def report_document(report: Report) -> dict[str, Any]:
+    """The ``report`` document (``report.json``, ``synth compare --json``; ``docs/output-format.md``): per problem
+    its setup, each method's command with its forward outcome and margins (the same object as ``synth command
+    --json``), each closed-loop run (as ``synth simulate --json``), the comparisons and the pictures' files."""
+    from synth.io.serialize import document
+
     probs = []
     for p in report.problems:
-        d = asdict(p)
+        d: dict[str, Any] = {"index": p.index, "path": p.path, "slug": p.slug, "name": p.name,
+                             "load_error": _error(p.load_error), "error": _error(p.error),
+                             "internal_error": p.internal_error}
+        if p.load_error is None:
+            dq, rq = p.qp_difference()
+            dl, rl = p.literal_difference()
+            ld, lr = p.literal_deviation()
+            d.update({
+                "units": p.units or None, "contacts": p.contact_specs, "rho": p.rho, "damping": p.damping,
+                "damping_isotropic": p.isotropic_damping,
+                "start": dict(zip(("x", "y", "phi_rad"), p.start, strict=True)) if p.start else None,
+                "goal": dict(zip(("x", "y", "phi_rad"), p.goal, strict=True)) if p.goal else None,
+                "size": p.size, "command": p.command or None, "uncertainty": p.uncertainty,
+                "desired": {"v_t": p.desired_v_t, "modes": p.desired_modes, "error": _error(p.desired_error)},
+                "commands": {c.method: _command_json(c) for c in (p.closed_form, p.qp, p.max_margin, p.literal)},
+                "qp_nominal_v_c": p.qp_nominal_v_c, "qp_nominal_error": _error(p.qp_nominal_error),
+                "sims": {m: _sim_json(s) for m, s in p.sims.items()},
+                "comparison": {"qp_vs_closed_form": {"abs": dq, "rel": rq},
+                               "paper_literal_vs_closed_form": {"abs": dl, "rel": rl},
+                               "paper_literal_motion_vs_v_t": {"abs": ld, "rel": lr}}})
         d["images"] = {k: f"img/{image_file(p, k)}" for k in p.images}
-        dq, rq = p.qp_difference()
-        dl, rl = p.literal_difference()
-        ld, lr = p.literal_deviation()
-        d["comparison"] = {"qp_vs_closed_form": {"abs": dq, "rel": rq},
-                           "literal_vs_closed_form": {"abs": dl, "rel": rl},
-                           "literal_motion_vs_v_t": {"abs": ld, "rel": lr}}
+        d["image_errors"] = dict(p.image_errors)
+        d["wall_time_s"] = p.seconds
         probs.append(d)
-    return _jsonable({"seconds": report.seconds, "jobs": report.jobs, "problems": probs})
+    total = len(report.problems) if report.total is None else report.total
+    return document("report", {"partial": report.partial, "problems_total": total, "wall_time_s": report.seconds,
+                               "jobs": report.jobs, "problems": probs})

@@ -240,7 +240,9 @@ def test_ctrl_c_stops_compare_and_writes_the_finished_problems_marked_partial(tm
     assert note in (out / "report.md").read_text().splitlines()[0]
     slugs = {p["slug"] for p in doc["problems"]}
     pictures = list((out / "img").iterdir())
-    assert len(pictures) == 3 * k and all(f.name.rsplit("-s", 1)[0] in slugs for f in pictures)
+    # per problem: the situation, and the path and time plots of each closed-loop run (closed-form, qp)
+    assert len(pictures) == 5 * k
+    assert all(re.sub(r"-(situation|sim-[a-z-]+|time-[a-z-]+)\.png$", "", f.name) in slugs for f in pictures)
 
 
 # --------------------------------------------------------------------------------------------

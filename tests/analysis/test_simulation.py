@@ -89,12 +89,15 @@ def test_trajectory_and_picture_files(tmp_path):
                          capture_output=True, text=True, check=True)
     s = json.loads(out.stdout)
     assert s["reached_goal"] and s["reason"] == "goal"
-    with open(s["trajectory"], newline="") as fh:
+    with open(s["files"]["trajectory"], newline="") as fh:
+        assert fh.readline().startswith("# synth {")  # the header line: schema, units, rho
         rows = list(csv.DictReader(fh))
-    assert len(rows) == s["steps"]
+    assert len(rows) == s["control_steps"]
     assert float(rows[-1]["x"]) > 0.9
-    png = Path(s["picture"]).read_bytes()
-    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+    for key in ("picture", "time_plots"):
+        png = Path(s["files"][key]).read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+    assert out.stdout.count("{") >= 1 and "wrote" not in out.stdout  # --json: one document, the paths in it
 
 
 def test_simulate_cli_exit_code_tells_goal():

@@ -120,7 +120,9 @@ def test_task_cli(tmp_path):
                           "--out", str(tmp_path)], capture_output=True, text=True, check=True).stdout
     doc = json.loads(out)
     assert doc["success"] and [s["reason"] for s in doc["steps"]][-1] == "contact"
-    assert Path(doc["picture"]).exists() and Path(doc["trajectory"]).exists()
+    files = doc["files"]
+    assert Path(files["picture"]).exists() and Path(files["trajectory"]).exists() and Path(files["time_plots"]).exists()
+    assert all(s["stop"] for s in doc["steps"])
     bad = subprocess.run([sys.executable, "-m", "synth", "task", str(BAD / "no-steps.toml")], capture_output=True,
                          text=True)
     assert bad.returncode == 1 and "steps: is missing (required)" in bad.stderr

@@ -672,7 +672,7 @@ def test_cli_predict_table_names_non_finite_numbers(monkeypatch: pytest.MonkeyPa
 
     nan, inf = math.nan, math.inf
     z = np.zeros(2)
-    odd = Solution(np.array([nan, inf, -inf]), ("stick", "stick"), np.array([nan, 1.0]), z, z.copy(), True,
+    odd = Solution(np.array([nan, inf, -inf]), ("stick", "stick"), np.array([nan, 1.0]), z, np.zeros(3), True,
                    np.array([[0.0, inf], [1.0, 1.0]]), np.array([[-inf, inf], [0.0, 0.0]]), None, z.copy(), z.copy())
     monkeypatch.setattr(fwd, "predict", lambda state, v: Prediction("unique", (odd,)))
     assert cli.main(["predict", str(BOX_FILE), "--velocity=1e-20,-1e-20,0"]) == 0

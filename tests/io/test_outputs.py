@@ -117,7 +117,7 @@ def test_every_report_file_is_renamed_into_place(tmp_path, monkeypatch):
     files = write_report(Report(reps, 0.0, jobs), tmp_path / "rep")
     targets = {dst for _, dst in calls}
     pictures = list((tmp_path / "rep" / "img").iterdir())
-    assert len(pictures) == 3
+    assert len(pictures) == 5  # the situation; the path and the time plots of both closed loops
     for f in [*files.values(), *pictures]:
         assert Path(f) in targets
     assert all(src.parent == dst.parent and ".tmp" in src.name for src, dst in calls)
@@ -186,7 +186,8 @@ def test_compare_into_a_used_directory_keeps_no_stale_pictures(tmp_path):
     assert main(["compare", str(CHAMFER), "--out", str(out), "--jobs", "1", "--quiet"]) == 0
     after = {f.name for f in (out / "img").iterdir()}
     assert after - {"my-sketch.png"} == {"01-peg-at-chamfer-situation.png", "01-peg-at-chamfer-sim-closed-form.png",
-                                         "01-peg-at-chamfer-sim-qp.png"}
+                                         "01-peg-at-chamfer-sim-qp.png", "01-peg-at-chamfer-time-closed-form.png",
+                                         "01-peg-at-chamfer-time-qp.png"}
     assert "my-sketch.png" in after and (out / "README.txt").read_text() == "my notes"
     doc = json.loads((out / "report.json").read_text())
     assert [q["path"] for q in doc["problems"]] == [str(CHAMFER)] and doc["partial"] is False
@@ -204,8 +205,9 @@ def test_simulate_into_a_used_directory_replaces_its_previous_trajectory(tmp_pat
     assert main(["simulate", str(CHAMFER), *args, "--format", "jsonl"]) == 0
     names = {f.name for f in out.iterdir() if not f.name.startswith(".")}
     chamfer = {n for n in names if n.startswith("peg-at-chamfer")}
-    assert chamfer == {"peg-at-chamfer-closed-form.jsonl", "peg-at-chamfer-closed-form.png"}
-    assert len(names - chamfer) == 2   # the tipping box's csv and png
+    assert chamfer == {"peg-at-chamfer-closed-form.jsonl", "peg-at-chamfer-closed-form.png",
+                       "peg-at-chamfer-closed-form-time.png"}
+    assert len(names - chamfer) == 3   # the tipping box's csv, picture and time plots
 
 
 # --------------------------------------------------------------------------------------------

@@ -69,7 +69,7 @@ def test_cli_check_reports_bad_file_without_traceback(stem: str, capsys: pytest.
     lines = out.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ")
     assert re.search(_pattern(stem), lines[0])
-    assert "0 of 1 problem files valid" in out.out
+    assert "0 of 1 files valid" in out.out
 
 
 def test_cli_check_counts_valid_and_invalid_files(capsys: pytest.CaptureFixture[str]) -> None:
@@ -77,7 +77,7 @@ def test_cli_check_counts_valid_and_invalid_files(capsys: pytest.CaptureFixture[
     files = [str(PROBLEMS / "box-on-table.toml"), str(BAD / "mu-nan.toml"), str(BAD / "rho-zero.toml")]
     assert main(["check", *files]) == 1
     cap = capsys.readouterr()
-    assert "1 of 3 problem files valid" in cap.out
+    assert "1 of 3 files valid" in cap.out
     assert [ln.split(": ")[1] for ln in cap.err.strip().splitlines()] == [files[1], files[2]]
 
 

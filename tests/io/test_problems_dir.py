@@ -147,5 +147,5 @@ def test_synth_check_accepts_every_problem() -> None:
     out = subprocess.run([sys.executable, "-m", "synth", "check", *map(str, FILES)], capture_output=True,
                          text=True, cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert f"{len(FILES)} of {len(FILES)} problem files valid" in out.stdout
+    assert f"{len(FILES)} of {len(FILES)} files valid" in out.stdout
     assert out.stderr == ""
