@@ -113,7 +113,8 @@ def geometry_dict(problem: Any) -> dict[str, Any]:
             "label": spec.label(), "type": g.type, "feature": spec.describe(), "mu": g.mu, "gap": g.gap,
             "inside_edge": g.inside_edge(problem.tol), "edge_param": g.edge_param, "psi_W_rad": g.psi, "D": g.D,
             "c": _vec(g.c), "n": _vec(g.n), "r": _vec(g.r), "n_prime": _vec(g.n_prime), "n_hat": _vec(g.n_hat),
-            "t_r": _vec(g.t_r), "t_p": _vec(g.t_p), "t_s": _vec(g.t_s), "t_q": _vec(g.t_q), "v_f": _vec(g.v_f),
+            "t_r": _vec(g.t_r), "t_p": _vec(g.t_p), "t_s": _vec(g.t_s), "t_q": _vec(g.t_q),
+            "friction_vector": _vec(g.v_f),
             "e_plus": _vec(g.e_plus), "e_minus": _vec(g.e_minus),
             "ne_plus": g.ne_plus, "ne_minus": g.ne_minus,
         })

@@ -28,7 +28,8 @@ def run(*args: str, ok: bool = True) -> subprocess.CompletedProcess[str]:
 def test_geometry_json_has_the_documented_keys_and_values():
     """`synth geometry --json` gives rho and, per contact, the frame vectors equal to the library's."""
     d = json.loads(run("geometry", BOX, "--json").stdout)
-    keys = {"type", "gap", "n", "r", "n_prime", "n_hat", "t_r", "t_p", "t_s", "t_q", "v_f", "e_plus", "e_minus"}
+    keys = {"type", "gap", "n", "r", "n_prime", "n_hat", "t_r", "t_p", "t_s", "t_q", "friction_vector", "e_plus",
+            "e_minus"}
     assert keys <= set(d["contacts"][0])
     pr = load_problem(BOX)
     assert d["rho"] == pytest.approx(pr.rho)
@@ -64,12 +65,14 @@ def test_command_nominal_and_solver_flags():
 def test_margins_side_by_side():
     """`synth margins --json` compares the closed-form, tracking-QP and max-margin commands, each with the
     guaranteed margins and the certified scale."""
-    d = json.loads(run("margins", CHAMFER, "--json").stdout)
+    doc = json.loads(run("margins", CHAMFER, "--json").stdout)
+    assert doc["schema"] == "margins"
+    d = doc["methods"]
     assert set(d) == {"closed-form", "qp", "max-margin"}
     assert d["qp"]["margins"]["holds"] is True
     for name in d:
         m = d[name]["margins"]
-        assert {"mu_interval", "normal_angle", "position", "certified_scale", "mu_interval_exists"} <= set(m)
+        assert {"mu_interval", "normal_angle_rad", "position", "certified_scale", "mu_interval_exists"} <= set(m)
     assert d["max-margin"]["margins"]["certified_scale"] >= d["closed-form"]["margins"]["certified_scale"]
     text = run("margins", CHAMFER).stdout
     assert "closed-form" in text and "mu_interval" in text
@@ -128,7 +131,7 @@ def test_help_documents_the_exit_statuses():
 def test_command_json_carries_the_margins_object_of_synth_margins():
     """`synth command --json` has the same margins object (same keys, same values) as `synth margins --json`."""
     c = json.loads(run("command", CHAMFER, "--json").stdout)
-    m = json.loads(run("margins", CHAMFER, "--json").stdout)["qp"]
+    m = json.loads(run("margins", CHAMFER, "--json").stdout)["methods"]["qp"]
     assert c["margins"] == m["margins"] and c["v_c"] == m["v_c"]
 
 

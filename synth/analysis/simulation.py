@@ -114,7 +114,7 @@ class SimulationResult:
                 "max_penetration_relative": self.max_penetration / self.size,
                 "ambiguous_steps": self.ambiguous_steps,
                 **self.set_scale_summary(),
-                "modes": [{"step": i, "t_s": self.steps[i].t, "contacts": list(c), "modes": list(m)}
+                "modes": [{"step": i, "time_s": self.steps[i].t, "contacts": list(c), "modes": list(m)}
                           for i, c, m in self.mode_history()]}
 
     def summary(self) -> str:
@@ -129,7 +129,7 @@ class SimulationResult:
             lines.append(f"  robust QP steps {d['robust_steps']}, {d['steps_below_full_set']} of them over less than "
                          f"the whole uncertainty set (smallest fraction {d['min_set_scale']:.3g})")
         for m in d["modes"][:12]:
-            lines.append(f"  from step {m['step']} (t = {m['t_s']:.4g} s): "
+            lines.append(f"  from step {m['step']} (t = {m['time_s']:.4g} s): "
                          + (", ".join(f"{c} {mo}" for c, mo in zip(m["contacts"], m["modes"], strict=True))
                             or "no contact"))
         if len(d["modes"]) > 12:
@@ -167,7 +167,7 @@ class SimulationResult:
             cw, co = twist(vc, rho, s.pose.phi, "world"), twist(vc, rho, s.pose.phi, "object")
             ow, oo = twist(vo, rho, s.pose.phi, "world"), twist(vo, rho, s.pose.phi, "object")
             f = wrench(B @ (vo - vc), rho)  # the contact force on the object: B (v_o - v_c), eq. 5
-            out.append({"t_s": s.t, "x": s.pose.x, "y": s.pose.y, "phi_rad": s.pose.phi,
+            out.append({"time_s": s.t, "x": s.pose.x, "y": s.pose.y, "phi_rad": s.pose.phi,
                         "vc_x": vc[0], "vc_y": vc[1], "vc_q": vc[2], "vc_omega_rad_s": cw[2],
                         "vc_x_object": co[0], "vc_y_object": co[1],
                         "vo_x": vo[0], "vo_y": vo[1], "vo_q": vo[2], "vo_omega_rad_s": ow[2],
@@ -210,7 +210,7 @@ class SimulationResult:
 
 
 #: The columns of a trajectory file, in order (``SimulationResult.rows``).
-TRAJECTORY_COLUMNS = ("t_s", "x", "y", "phi_rad", "vc_x", "vc_y", "vc_q", "vc_omega_rad_s", "vc_x_object",
+TRAJECTORY_COLUMNS = ("time_s", "x", "y", "phi_rad", "vc_x", "vc_y", "vc_q", "vc_omega_rad_s", "vc_x_object",
                       "vc_y_object", "vo_x", "vo_y", "vo_q", "vo_omega_rad_s", "vo_x_object", "vo_y_object",
                       "wrench_f_x", "wrench_f_y", "wrench_tau", "contacts", "modes", "lam_n", "lam_t", "ambiguous",
                       "penetration", "set_scale")

@@ -27,7 +27,7 @@ the contact points (:mod:`synth.certify.scenarios`):
     and bisected to ``1e-3``, then 256 random points of the final set checked; capped at
     :data:`SCALE_MAX`.
 
-The method of each margin is in :attr:`Margins.methods` (and ``synth margins --json``).
+The method of each margin is in :attr:`Margins.methods` (``computed`` in ``synth margins --json``).
 """
 
 from __future__ import annotations
@@ -147,7 +147,8 @@ class Margins:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (``docs/output-format.md``): non-finite numbers become ``None`` (``inf``, "no sliding /
         sticking contact", as well as ``nan``, "no desired solution"); ``normal_angle`` is ``normal_angle_rad``, here
-        and in ``certified_set``, ``limiting`` and ``methods``."""
+        and in ``certified_set``, ``limiting`` and ``computed`` (:attr:`methods`: how each margin was computed;
+        ``methods`` names the commands in the outputs)."""
 
         def clean(v: Any) -> Any:
             if isinstance(v, float) and not math.isfinite(v):
@@ -165,6 +166,7 @@ class Margins:
         for key in ("certified_set", "limiting", "methods"):
             if isinstance(d.get(key), dict):
                 d[key] = _rad(d[key])
+        d["computed"] = d.pop("methods")  # how each margin was computed ("methods" are the commands' in outputs)
         return {k: clean(v) for k, v in d.items()}
 
 

@@ -39,8 +39,8 @@ def jsonable(x: Any) -> Any:
         return x
     if isinstance(x, int):
         return int(x)
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
+    if isinstance(x, float):  # numpy's float64 too: written as a plain float
+        return float(x) if math.isfinite(x) else None
     if isinstance(x, Mapping):
         return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -88,7 +88,7 @@ def _cell(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ""
+        return repr(float(v)) if math.isfinite(v) else ""
     if isinstance(v, (list, tuple)):
         return LIST_SEPARATOR.join(_cell(x) for x in v)
     return str(v)
@@ -111,6 +111,31 @@ def jsonl_text(header: Mapping[str, Any], rows: Iterable[Mapping[str, Any]]) -> 
     """A table as JSON lines: the header document, then one object per row."""
     lines = [dumps(header, indent=None)] + [dumps(r, indent=None) for r in rows]
     return "\n".join(lines) + "\n"
+
+
+def schema_path(name: str) -> Path:
+    """The JSON Schema file of output ``name`` (``synth/schemas/<name>.schema.json``, package data; the shared
+    definitions are ``defs``)."""
+    from importlib.resources import files
+
+    p = Path(str(files("synth").joinpath("schemas", f"{name}.schema.json")))
+    if not p.is_file():
+        raise FileNotFoundError(f"no schema {name!r}: the outputs are {', '.join(schema_names())}")
+    return p
+
+
+def schema_names() -> list[str]:
+    """The outputs that have a schema (``defs`` excluded)."""
+    from importlib.resources import files
+
+    d = Path(str(files("synth").joinpath("schemas")))
+    return sorted(p.name.removesuffix(".schema.json") for p in d.glob("*.schema.json") if p.name != "defs.schema.json")
+
+
+def load_schema(name: str) -> dict[str, Any]:
+    """The JSON Schema of output ``name`` as a dict (its ``$ref`` point into ``defs.schema.json``, beside it)."""
+    doc: dict[str, Any] = json.loads(schema_path(name).read_text(encoding="utf-8"))
+    return doc
 
 
 def _parse(text: str) -> Any:

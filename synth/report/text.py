@@ -121,8 +121,9 @@ def geometry_text(problem: Problem, d: dict[str, Any]) -> str:
     lines = [f"{problem.path}: rho = {d['rho']:.6g}"]
     for i, c in enumerate(d["contacts"]):
         lines.append(f"contact [{i}] {c['label']} ({c['feature']}) gap {c['gap']:+.3e}")
-        for k in ("c", "n", "r", "n_prime", "n_hat", "t_r", "t_p", "t_s", "t_q", "v_f", "e_plus", "e_minus"):
-            lines.append(f"  {k:8s} {_fmt(c[k])}")
+        for k in ("c", "n", "r", "n_prime", "n_hat", "t_r", "t_p", "t_s", "t_q", "friction_vector", "e_plus",
+                  "e_minus"):
+            lines.append(f"  {'v_f (eq. 9)' if k == 'friction_vector' else k:8s} {_fmt(c[k])}")
         lines.append(f"  n'.e+ = {c['ne_plus']:+.4f}   n'.e- = {c['ne_minus']:+.4f}")
     if "c_edge_tangent" in d:
         lines.append(f"C-edge tangent {_fmt(d['c_edge_tangent'])}")
