@@ -3,6 +3,8 @@
 - Each notebook runs top to bottom in a fresh ``python3`` kernel (this interpreter's ipykernel), with
   the repository root as working directory and ``MPLBACKEND=Agg``; the notebooks' own ``assert``
   cells check the claims they make, so a library regression fails here.
+- Every cell that draws a figure shows it: its executed outputs contain a PNG image (the notebooks select
+  ``%matplotlib inline``, and a figure built without pyplot is the cell's value), even under ``MPLBACKEND=Agg``.
 - Notebooks are stored without outputs (keeps the repository small and diffs readable).
 
 Needs the ``test`` extras (nbformat, nbclient, ipykernel).
@@ -11,6 +13,7 @@ Needs the ``test`` extras (nbformat, nbclient, ipykernel).
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -24,6 +27,8 @@ ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 KERNEL = "python3"
 CELL_TIMEOUT = 300  # [s] per cell
+#: A code cell that draws a figure: a pyplot figure, or a synth picture returned as the cell's value.
+FIGURE_CELL = re.compile(r"plt\.(subplots|figure)\(|^plot_\w+\(", re.M)
 
 # Harmless deprecation warnings that jupyter's own packages may emit while starting a kernel.
 JUPYTER_WARNINGS = [
@@ -74,10 +79,16 @@ def test_stored_without_outputs(path: Path) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_executes(path: Path, kernel_env: str) -> None:
+def test_notebook_executes_and_displays_its_figures(path: Path, kernel_env: str) -> None:
+    """The notebook runs without a cell error and every cell that draws a figure has it among its outputs."""
     nb = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name=kernel_env, allow_errors=False,
                                      resources={"metadata": {"path": str(ROOT)}})
     start = time.perf_counter()
     client.execute()  # raises CellExecutionError (with the cell and traceback) on the first failing cell
     print(f"{path.name}: {time.perf_counter() - start:.1f} s")
+    drawing = [i for i, c in enumerate(nb.cells) if c.cell_type == "code" and FIGURE_CELL.search(c.source)]
+    assert drawing, f"{path.name}: no cell draws a figure"
+    blind = [i for i in drawing
+             if not any("image/png" in o.get("data", {}) for o in nb.cells[i].outputs)]
+    assert not blind, f"{path.name}: cells {blind} draw a figure that is not displayed (no image/png output)"
