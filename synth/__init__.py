@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from synth.geometry.detect import detect_contacts
     from synth.geometry.state import ContactState, contact_state
     from synth.io.problem_file import load_problem, make_problem
+    from synth.io.problem_write import write_problem
     from synth.model.polygon import Polygon
     from synth.model.problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 
@@ -70,6 +71,7 @@ _LAZY = {
     "predict": "forward",
     "simulate": "analysis.simulation",
     "synthesize": "commands.synthesize",
+    "write_problem": "io.problem_write",
 }
 
 
@@ -125,4 +127,5 @@ __all__ = [
     "predict",
     "simulate",
     "synthesize",
+    "write_problem",
 ]

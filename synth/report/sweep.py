@@ -163,7 +163,7 @@ def sweep_report(res: SweepResult) -> str:
     blocks: list[Block] = [
         Para(f"{s['samples_done']} of {s['samples']} samples of {s['source']} (seed {s['seed']}), scales "
              f"{', '.join(num(x, 'g') for x in res.scales)} of the uncertainty set "
-             f"(mu {u['mu'] if u else None}, normal angle +-{u['normal_angle'] if u else 0} rad, position "
+             f"(mu {u['mu'] if u else None}, normal angle +-{u['normal_angle_rad'] if u else 0} rad, position "
              f"+-{u['position'] if u else 0}) and of the start error {list(res.start_error)}. Every sample draws one "
              "perturbed plant and runs every method in it, so the outcomes are paired.", "lead"),
         Heading(2, "Success against uncertainty", "success"),

@@ -25,6 +25,8 @@ CHROMIUM = Path("/usr/bin/chromium")
 #: peg-in-hole-wedging-mu1: the closed form's outcome there is ambiguous (two solutions of the forward model).
 PROBLEMS = [ROOT / "problems" / "corner-on-table-tilted.toml", ROOT / "problems" / "peg-in-hole-wedging-mu1.toml",
             ROOT / "tests" / "bad_problems" / "mu-negative.toml"]
+#: A contact label, e.g. "B v0|f0.e2" (synth.model.problem.ContactSpec.label).
+LABEL = re.compile(r"\b[AB] [ve]\d+\|f\d+\.[ve]\d+")
 #: A forward-model outcome cell that is not unique (synth.forward statuses "ambiguous" with the number of solutions,
 #: or "none" with its mark).
 NOT_UNIQUE = re.compile(r"^(ambiguous \(\d+\)|none [\u2713\u2717])")
@@ -153,12 +155,14 @@ def test_no_success_mark_next_to_an_outcome_that_is_not_unique(chromium, report_
 @pytest.mark.slow
 def test_every_picture_of_the_report_has_a_legend(report_dir):
     """Every figure the report drew has a legend with entries on each of its axes, axis labels with units and a
-    caption, and there is one figure per picture of the page (axes sharing a time axis label it once)."""
-    from synth.report.plot import caption_of
+    caption (which explains the contact labels when the legend names contacts), and there is one figure per picture
+    of the page (axes sharing a time axis label it once)."""
+    from synth.report.plot import LABEL_NOTE, caption_of
 
     page = (report_dir / "index.html").read_text(encoding="utf-8")
     n_img = len(re.findall(r"<img\b", page))
     assert FIGURES and len(FIGURES) == n_img
+    labelled = 0
     for i, fig in enumerate(FIGURES):
         axes = [ax for ax in fig.axes if ax.get_visible() and ax.name != "colorbar"]
         assert axes, f"figure {i}: no axes"
@@ -170,3 +174,8 @@ def test_every_picture_of_the_report_has_a_legend(report_dir):
         for xl in {ax.get_xlabel() for ax in axes} - {""} or {""}:
             assert re.search(r"\[[^]]+\]", xl), f"figure {i}: x axis {xl!r} without a unit"
         assert caption_of(fig), f"figure {i}: no caption"
+        texts = " ".join(t.get_text() for ax in axes for t in ax.get_legend().get_texts())
+        if LABEL.search(texts):  # a contact label in the legend: the caption says how to read it
+            assert LABEL_NOTE in caption_of(fig).replace("  ", " "), f"figure {i}: contact labels not explained"
+            labelled += 1
+    assert labelled, "no picture names a contact: the label check could not fail"
