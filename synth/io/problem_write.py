@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from synth.errors import InputError
 from synth.io.outputs import atomic_write
 from synth.model.problem import Pose, Problem, check_problem
 
@@ -82,7 +84,22 @@ def problem_toml(problem: Problem) -> str:
 
 def write_problem(problem: Problem, path: str | Path) -> Path:
     """Write ``problem`` as a problem file at ``path`` (atomically); returns the path. Loading it gives an equal
-    problem (module docstring)."""
+    problem (module docstring).
+
+    Raises
+    ------
+    InputError
+        When ``problem`` is not a Problem, ``path`` is not a path, names a directory or lies in a directory that
+        does not exist.
+    """
     text = problem_toml(problem)
-    atomic_write(path, text)
-    return Path(path)
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"write_problem: path must be a file path (str or pathlib.Path), got {type(path).__name__} "
+                         f"{path!r}")
+    out = Path(path)
+    if out.is_dir():
+        raise InputError(f"write_problem: {out} is a directory; give the path of the .toml file to write")
+    if not out.parent.is_dir():
+        raise InputError(f"write_problem: {out}: the directory {out.parent} does not exist; create it first")
+    atomic_write(out, text)
+    return out

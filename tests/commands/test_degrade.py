@@ -75,9 +75,9 @@ def test_a_robust_run_degrades_rather_than_refusing_on_a_plant_outside_its_set()
     pr = replace(load_problem(TWO), uncertainty=HUGE_TWO)
     res = simulate(pr, "qp", uncertainty=HUGE_TWO)
     assert res.reached_goal, res.message
-    s = res.summary()
+    s = res.to_dict()
     assert s["robust_steps"] == len(res.steps) and s["steps_below_full_set"] > 0
     assert 0.0 < s["min_set_scale"] < 1.0
     assert all(st.set_scale is not None and 0.0 <= st.set_scale <= 1.0 for st in res.steps)
-    plain = simulate(pr, "qp")  # the plain QP on the same plant reaches the goal too
+    plain = simulate(pr, "qp", nominal=True)  # the plain (nominal) QP on the same plant reaches the goal too
     assert plain.reached_goal and all(st.set_scale is None for st in plain.steps)
