@@ -388,8 +388,10 @@ def cmd_task(args: argparse.Namespace) -> int:
         with out.atomic(f"{stem}.csv") as tmp:
             traj.write_csv(tmp)
         files["trajectory"] = str(out.root / f"{stem}.csv")
+        title = f"{task.name} ({args.method}): " + ("each step ended by its stop condition (see below)"
+                                                    if res.success else f"failed: {res.reason}")
         with out.atomic(f"{stem}.png") as tmp:
-            draw_simulation(last, traj, tmp, caption=f"Steps: {stops}.")
+            draw_simulation(last, traj, tmp, caption=f"Steps: {stops}.", title=title)
         files["picture"] = str(out.root / f"{stem}.png")
         with out.atomic(f"{stem}-time.png") as tmp:
             draw_time_plots(last, traj, tmp, caption=f"Steps: {stops}.")

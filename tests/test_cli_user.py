@@ -130,3 +130,29 @@ def test_simulate_project_goal_reaches_the_goal_that_is_otherwise_out_of_reach(t
     code, stdout = run(capsys, "simulate", path, "--project-goal", "--max-steps", "600")
     assert code == 0, stdout[-800:]
     assert "the goal moved onto the contacts by 0.021" in stdout
+
+
+@pytest.mark.slow
+def test_the_task_picture_says_which_stop_condition_ended_each_step(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                                    monkeypatch: pytest.MonkeyPatch):
+    """The task picture does not claim the goal was reached (its steps stop on contacts, short of the last goal):
+    its title says the steps ended by their stop conditions and its caption names each step's."""
+    from synth.analysis.task import run_task
+    from synth.io.task_file import load_task
+    from synth.report import plot
+
+    seen: dict[str, str] = {}
+    real = plot.draw_simulation
+
+    def spy(*args, **kw):
+        fig = real(*args, **kw)
+        seen["title"], seen["caption"] = fig.axes[0].get_title(), plot.caption_of(fig)
+        return fig
+
+    monkeypatch.setattr(plot, "draw_simulation", spy)
+    code, _ = run(capsys, "task", TASK, "--out", tmp_path / "out")
+    assert code == 0
+    assert "reached the goal" not in seen["title"] and "stop condition" in seen["title"]
+    res = run_task(load_task(TASK), "qp")
+    for s in res.steps:
+        assert f"[{s.index}] {s.name}: {s.stop}" in seen["caption"].replace("\n", " ")

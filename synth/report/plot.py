@@ -157,11 +157,12 @@ def draw_contact_situation(problem: Problem, path: str | Path | None = None, *, 
 
 
 def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path | None = None, *,
-                    ax: Any = None, n_poses: int = 8, caption: str | None = None) -> Any:
+                    ax: Any = None, n_poses: int = 8, caption: str | None = None, title: str | None = None) -> Any:
     """Fixed polygons, the mobile polygon at poses along the path (darker later), the reference point's path and
     the contact forces on the object, with a legend (one force color per contact label), axis units and a caption
-    (``caption`` is added to it, e.g. the stop condition of each task step). Saves to ``path`` when given; returns
-    the figure."""
+    (``caption`` is added to it, e.g. the stop condition of each task step). ``title`` replaces the default title
+    and the caption's first sentence (how the run ended), e.g. for a task, whose steps end by their own stop
+    conditions rather than at one goal. Saves to ``path`` when given; returns the figure."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -205,7 +206,8 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     _axes_labels(ax, problem)
     ok = "reached the goal" if result.reached_goal else f"stopped: {result.reason}"
     L = units_of(problem, "length")
-    ax.set_title(f"{problem.name} ({result.method}): {ok}, final error {result.final_error:.2g} [{L}]", fontsize=9)
+    default = f"{problem.name} ({result.method}): {ok}, final error {result.final_error:.2g} [{L}]"
+    ax.set_title("\n".join(textwrap.wrap(title, 90)) if title else default, fontsize=9)
     F = units_of(problem, "force")
     handles = [*_scene_handles()[:1],
                Patch(facecolor=(0.2, 0.4, 0.8, 0.4), edgecolor=MOBILE_EDGE,
@@ -217,8 +219,8 @@ def draw_simulation(problem: Problem, result: SimulationResult, path: str | Path
     _legend(ax, handles, title=f"force scale: {biggest:.3g} [{F}] drawn {0.3 * problem.size:.3g} [{L}] long" if colors
             else None)
     if fig is not None:
-        text = (f"The run ({result.method}) ended with {result.reason}: {result.message}. "
-                f"{len(steps)} control steps, simulated time {steps[-1].t if steps else 0.0:.3g} s. ")
+        text = (f"{title}. " if title else f"The run ({result.method}) ended with {result.reason}: {result.message}. ")
+        text += f"{len(steps)} control steps, simulated time {steps[-1].t if steps else 0.0:.3g} s. "
         if caption:
             text += caption + " "
         add_caption(fig, text + (LABEL_NOTE + "." if colors else ""))
