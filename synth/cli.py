@@ -329,11 +329,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.scheduler:
         _quiet_dask_logs()
     records = None if out is None else out.path(RECORDS)
+    plant = None
+    if args.plant != "rigid":
+        from synth.engines.sweep import engine_plant
+
+        plant = engine_plant(args.plant)
     stopped: Interrupted | None = None
     try:
         res = sweep(source, args.samples, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                     scales=args.scales, start_error=args.start_error, methods=tuple(args.methods.split(",")),
-                    dt=args.dt, progress=True, records=records, resume=args.resume)
+                    dt=args.dt, progress=True, records=records, resume=args.resume, plant=plant)
     except Interrupted as exc:
         stopped = exc
         res = exc.result
@@ -349,6 +354,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _print_json("sweep", {**summary, "files": files}, base.units)
     else:
         print(summary_text(summary))
+        if args.plant != "rigid":
+            from synth.engines.sweep import side_by_side
+
+            print(side_by_side(summary, args.plant))
         print(f"  wall time {res.meta['wall_time_s']:.1f} s (start-up included)")
         _done(files)
     if stopped is not None:
@@ -532,6 +541,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated: qp (the default method, robust over [uncertainty]) and closed-form, the "
                    "baseline it is compared with")
     s.add_argument("--dt", type=_dt_arg, default=None, help="control period [s] (default: the simulator's)")
+    s.add_argument("--plant", choices=["rigid", "mujoco", "drake"], default="rigid",
+                   help="also run every sample in this engine, beside synth's rigid model (docs/engines.md)")
     s.add_argument("--out", default=None, metavar="DIR", help="write samples.jsonl (records, as samples finish), "
                    "samples.csv, summary.json and plots here")
     s.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR (same FILE "
@@ -552,6 +563,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "plots here")
     _json_flag(s, "schema task")
     s.set_defaults(func=cmd_task)
+
+    from synth.engines.cli import add_crosscheck_parser
+
+    add_crosscheck_parser(sub)
     return p
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from synth.analysis.paired import paired_counts
 from synth.analysis.plant import PlantSample, default_start_error, draw_plant
 from synth.analysis.pool import Interrupted, process_pool
-from synth.analysis.records import SampleRecords, SampleSpec, sweep_header
+from synth.analysis.records import SampleRecords, SampleSpec, SecondPlant, sweep_header
 from synth.analysis.simulation import SimulationResult, simulate_safely
 from synth.analysis.task import TaskResult, run_task
 from synth.checks import MAX_PROCESSES, check_count, check_number, show
@@ -141,6 +141,8 @@ def run_sample(spec: SampleSpec) -> list[dict[str, Any]]:
     for m in spec.methods:
         update, _ = _run_method(spec, ps, m)
         rows.append(dict(row0, method=m, **update))
+    if spec.plant is not None:  # the same drawn world in a second plant (an engine, synth.engines.sweep)
+        rows += spec.plant.rows(src, ps.plant, ps.goal_offsets, spec.methods, row0, spec.dt, GOAL_SLACK)
     return rows
 
 
@@ -299,7 +301,7 @@ class SweepResult:
 
 def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales: Sequence[float] = DEFAULT_SCALES,
                  start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS,
-                 dt: float | None = None) -> list[SampleSpec]:
+                 dt: float | None = None, plant: SecondPlant | None = None) -> list[SampleSpec]:
     """The samples of a sweep: sample ``i`` has the ``i``-th child seed of ``SeedSequence(seed)`` and
     scale ``scales[i % len(scales)]``."""
     base = source.base if isinstance(source, Task) else source
@@ -308,7 +310,7 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
         raise ValueError(f"start_error must be three numbers (dx, dy, dphi), got {se!r}")
     children = np.random.SeedSequence(seed).spawn(samples)
     sc = tuple(float(s) for s in scales)
-    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt)
+    return [SampleSpec(source, i, children[i], sc[i % len(sc)], (se[0], se[1], se[2]), tuple(methods), dt, plant)
             for i in range(samples)]
 
 
@@ -325,7 +327,8 @@ def sample_specs(source: Problem | Task, samples: int, *, seed: int = 0, scales:
 def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int | None = None,
           scheduler: str | None = None, scales: Sequence[float] = DEFAULT_SCALES,
           start_error: Sequence[float] | None = None, methods: Sequence[str] = METHODS, dt: float | None = None,
-          progress: bool = False, records: str | Path | None = None, resume: bool = False) -> SweepResult:
+          progress: bool = False, records: str | Path | None = None, resume: bool = False,
+          plant: SecondPlant | None = None) -> SweepResult:
     """Run a Monte Carlo sweep of ``source`` (a problem or a task).
 
     Parameters
@@ -356,6 +359,9 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
     resume : bool
         Continue from ``records`` (same parameters, else :class:`synth.errors.InputError`): only the
         samples not recorded there run, and the result is the one of an uninterrupted run.
+    plant : SecondPlant, optional
+        A second plant every sample also runs each method in, beside synth's rigid model:
+        ``synth.engines.sweep.engine_plant("mujoco")`` (or ``"drake"``) gives rows of method ``"<method>@<engine>"``.
 
     Raises
     ------
@@ -387,7 +393,12 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         check_number(x, f"start_error[{k}]", 0.0)
     if resume and records is None:
         raise InputError("resume=True needs records (the file to resume from)")
-    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt)
+    if plant is not None and not callable(getattr(plant, "rows", None)):
+        raise InputError(f"plant = {show(plant)}; valid: None (the rigid model only) or a second plant such as "
+                         "synth.engines.sweep.engine_plant('mujoco')")
+    methods_out = tuple(methods) + (() if plant is None else plant.labels(tuple(methods)))
+    specs = sample_specs(source, samples, seed=seed, scales=scales, start_error=start_error, methods=methods, dt=dt,
+                         plant=plant)
     scales_t = tuple(float(s) for s in scales)
     log: SampleRecords | None = None
     if records is not None:
@@ -424,7 +435,7 @@ def sweep(source: Problem | Task, samples: int, *, seed: int = 0, workers: int |
         if log is not None:
             log.close()
     rows = [r for i in sorted(results) for r in results[i]]
-    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, tuple(methods), {"executor": where},
+    res = SweepResult(source, rows, seed, samples, scales_t, specs[0].start_error, methods_out, {"executor": where},
                       resumed, dt)
     if interrupted:
         raise Interrupted(res, len(results), samples)
