@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from synth.geometry.detect import detect_contacts
     from synth.geometry.state import ContactState, contact_state
     from synth.io.problem_file import load_problem, make_problem
+    from synth.io.problem_write import write_problem
     from synth.model.polygon import Polygon
     from synth.model.problem import CommandSpec, ContactSpec, Pose, Problem, Uncertainty
 
@@ -75,6 +76,7 @@ _LAZY = {
     "predict": "forward",
     "simulate": "analysis.simulation",
     "synthesize": "commands.synthesize",
+    "write_problem": "io.problem_write",
 }
 
 
@@ -132,4 +134,5 @@ __all__ = [
     "predict",
     "simulate",
     "synthesize",
+    "write_problem",
 ]

@@ -27,7 +27,7 @@ the contact points (:mod:`synth.certify.scenarios`):
     and bisected to ``1e-3``, then 256 random points of the final set checked; capped at
     :data:`SCALE_MAX`.
 
-The method of each margin is in :attr:`Margins.methods` (and ``synth margins --json``).
+The method of each margin is in :attr:`Margins.methods` (``computed`` in ``synth margins --json``).
 """
 
 from __future__ import annotations
@@ -145,8 +145,10 @@ class Margins:
     methods: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form; non-finite numbers become ``None`` (``sliding_speed_margin`` keeps ``inf``
-        as ``None`` too: "no sliding contact")."""
+        """JSON-ready form (``docs/output-format.md``): non-finite numbers become ``None`` (``inf``, "no sliding /
+        sticking contact", as well as ``nan``, "no desired solution"); ``normal_angle`` is ``normal_angle_rad``, here
+        and in ``certified_set``, ``limiting`` and ``computed`` (:attr:`methods`: how each margin was computed;
+        ``methods`` names the commands in the outputs)."""
 
         def clean(v: Any) -> Any:
             if isinstance(v, float) and not math.isfinite(v):
@@ -159,7 +161,18 @@ class Margins:
 
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["modes"] = list(self.modes)
+        # output keys carry their fixed unit (docs/output-format.md): the angles are in radians
+        d = _rad(d)
+        for key in ("certified_set", "limiting", "methods"):
+            if isinstance(d.get(key), dict):
+                d[key] = _rad(d[key])
+        d["computed"] = d.pop("methods")  # how each margin was computed ("methods" are the commands' in outputs)
         return {k: clean(v) for k, v in d.items()}
+
+
+def _rad(d: dict[str, Any]) -> dict[str, Any]:
+    """``d`` with its key ``normal_angle`` [rad] renamed ``normal_angle_rad``, in place of order."""
+    return {("normal_angle_rad" if k == "normal_angle" else k): v for k, v in d.items()}
 
 
 def _with_mu(state: ContactState, mu: float) -> ContactState:
