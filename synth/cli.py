@@ -101,31 +101,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
-def geometry_dict(problem: Any) -> dict[str, Any]:
-    """The body of the ``synth geometry`` document."""
-    from synth.geometry.cedge import c_edge_tangent
-    from synth.geometry.contact import contact_geometries
-
-    gs = contact_geometries(problem)
-    out: dict[str, Any] = {"problem": problem.path, "rho": problem.rho, "contacts": []}
-    for spec, g in zip(problem.contacts, gs, strict=True):
-        out["contacts"].append({
-            "label": spec.label(), "type": g.type, "feature": spec.describe(), "mu": g.mu, "gap": g.gap,
-            "inside_edge": g.inside_edge(problem.tol), "edge_param": g.edge_param, "psi_W_rad": g.psi, "D": g.D,
-            "c": _vec(g.c), "n": _vec(g.n), "r": _vec(g.r), "n_prime": _vec(g.n_prime), "n_hat": _vec(g.n_hat),
-            "t_r": _vec(g.t_r), "t_p": _vec(g.t_p), "t_s": _vec(g.t_s), "t_q": _vec(g.t_q),
-            "friction_vector": _vec(g.v_f),
-            "e_plus": _vec(g.e_plus), "e_minus": _vec(g.e_minus),
-            "ne_plus": g.ne_plus, "ne_minus": g.ne_minus,
-        })
-    if len(gs) == 2:
-        out["c_edge_tangent"] = _vec(c_edge_tangent(gs[0], gs[1], problem.p2 - problem.p1))
-    return out
-
-
 def cmd_geometry(args: argparse.Namespace) -> int:
     """Print the contact frames and friction cones at the start."""
     problem = _load(args.file)
+    from synth.cli_documents import geometry_dict
+
     d = geometry_dict(problem)
     if args.json:
         _print_json("geometry", d, problem.units)
@@ -262,11 +242,14 @@ def _out_dir(path: str | None, group: str, keep: Sequence[str] = ()) -> Any:
 def cmd_compare(args: argparse.Namespace) -> int:
     """The comparison report: closed form, QP and paper-literal commands over problem files."""
     from synth.analysis.pool import Interrupted
+    from synth.report.engine import resolve_engine
     from synth.report.run import build_report, report_document
 
+    engine = resolve_engine(args.engine)  # an engine asked for and not installed: said before any work
     out = _out_dir(args.out, "compare")
     try:
-        report = build_report(args.files, out, jobs=args.jobs, solver=args.solver, progress=not args.quiet)
+        report = build_report(args.files, out, jobs=args.jobs, solver=args.solver, progress=not args.quiet,
+                              engine=engine)
     except Interrupted as exc:
         report = exc.result
         print(f"interrupted: wrote the report of the {exc.done} of {exc.total} problems that finished, marked "
@@ -518,6 +501,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="worker processes (default: the CPUs)")
     s.add_argument("--solver", default=None, help=solver_help)
     s.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    s.add_argument("--engine", choices=("auto", "none", "mujoco", "drake"), default="auto",
+                   help="also run both commands on a physics engine (open and closed loop) and add a column "
+                        "'<engine> agrees' and the paths picture (docs/engines.md); auto: MuJoCo when installed "
+                        "(default: auto)")
     _json_flag(s, "schema report, the content of DIR/report.json")
     s.set_defaults(func=cmd_compare)
 

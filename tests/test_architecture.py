@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("synth.commands",),
     ("synth.analysis",),
     ("synth.report", "synth.engines"),
-    ("synth.cli", "synth.cli_args", "synth", "synth.__main__"),
+    ("synth.cli", "synth.cli_args", "synth.cli_documents", "synth", "synth.__main__"),
 ]
 
 

@@ -113,6 +113,22 @@ def test_a_missing_engine_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch
     assert main(["crosscheck", str(BOX), "--engine", "mujoco"]) == 1
 
 
+def test_the_report_without_mujoco_runs_no_engine_and_refuses_one_asked_for(monkeypatch: pytest.MonkeyPatch,
+                                                                           capsys: pytest.CaptureFixture[str],
+                                                                           tmp_path: Path) -> None:
+    """Without MuJoCo, `synth compare`'s default (auto) runs no engine; `--engine mujoco` exits 1 naming the pip
+    install, before any analysis."""
+    from synth.cli import main
+    from synth.report.engine import resolve_engine
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mujoco" else real(name, *a))
+    assert resolve_engine("auto") is None and resolve_engine("none") is None
+    capsys.readouterr()
+    assert main(["compare", str(BOX), "--out", str(tmp_path / "r"), "--engine", "mujoco"]) == 1
+    assert "pip install 'synth[mujoco]'" in capsys.readouterr().err and not (tmp_path / "r").exists()
+
+
 def test_an_unknown_engine_is_bad_input() -> None:
     """An engine name that is not one of synth's is an InputError listing the valid ones."""
     with pytest.raises(InputError, match="engine = 'bullet'; valid: 'mujoco', 'drake'"):

@@ -281,3 +281,46 @@ def test_the_report_helpers_give_a_cell_and_a_picture() -> None:
         assert comp.paths[m][0][1:] == (p.start.x, p.start.y, p.start.phi)
     fig = draw_paths(p, comp, {m: synth.simulate(p, m) for m in ("closed-form", "qp")})
     assert len(fig.axes[0].lines) == 4
+
+
+@pytest.mark.slow
+def test_the_comparison_report_has_an_engine_column_and_the_paths_picture(tmp_path: Path) -> None:
+    """`synth compare --engine mujoco`: a 'MuJoCo agrees' group in the summary with a check mark for each command
+    whose unique prediction the engine confirmed and a branch for the ambiguous one, a paths picture per problem with
+    a legend, axis units and a caption, and report.json valid against its schema with the engine's cells."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from synth.cli import main
+    from tests.schema_check import validate
+
+    files = [str(PROBLEMS / "peg-in-hole-two-contacts.toml"), str(PROBLEMS / "peg-in-hole-wedging-mu1.toml")]
+    assert main(["compare", *files, "--out", str(tmp_path / "r"), "--quiet", "--jobs", "1", "--engine", "mujoco"]) == 0
+    doc = json.loads((tmp_path / "r" / "report.json").read_text())
+    validate("report", doc)
+    two, wedge = doc["problems"]
+    assert two["engine"]["engine"] == "mujoco" and two["engine"]["engine_version"] == mujoco.__version__
+    assert all(c["ok"] is True and c["text"].startswith("\u2713") for c in two["engine"]["cells"].values())
+    assert "branch" in wedge["engine"]["cells"]["closed-form"]["text"]  # synth: ambiguous; the engine took one
+    assert "engine-paths" in two["images"] and (tmp_path / "r" / two["images"]["engine-paths"]).is_file()
+    html = (tmp_path / "r" / "index.html").read_text()
+    assert "MuJoCo agrees" in html and "On mujoco" in html
+
+    from synth.engines.report import draw_paths, engine_comparison
+    from synth.report.plot import caption_of
+
+    p = load_problem(files[0])
+    fig = draw_paths(p, engine_comparison(p), {m: synth.simulate(p, m) for m in ("closed-form", "qp")})
+    ax = fig.axes[0]
+    assert ax.get_legend() is not None and "[" in ax.get_xlabel() and "[" in ax.get_ylabel() and caption_of(fig)
+
+
+def test_the_comparison_report_without_an_engine_has_no_engine_column(tmp_path: Path) -> None:
+    """`--engine none`: the report is the rigid one, with no engine cells or pictures."""
+    from synth.cli import main
+
+    f = str(PROBLEMS / "plank-on-fulcrum.toml")
+    assert main(["compare", f, "--out", str(tmp_path / "r"), "--quiet", "--jobs", "1", "--engine", "none"]) == 0
+    doc = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert doc["problems"][0]["engine"] is None and "engine-paths" not in doc["problems"][0]["images"]
+    assert "agrees" not in (tmp_path / "r" / "index.html").read_text()

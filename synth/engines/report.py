@@ -119,9 +119,17 @@ def draw_paths(problem: Problem, comp: EngineComparison, rigid: dict[str, Any], 
     ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
     ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
     ax.set_aspect("equal")
-    ax.legend(fontsize=7)
+    L = str(problem.units.of("length"))
+    ax.set_xlabel(f"x [{L}] in {{W}}")
+    ax.set_ylabel(f"y [{L}] in {{W}}")
+    ax.legend(fontsize=7, title="path of {T}'s origin")
     ax.set_title(f"{problem.name}: synth's closed loop (solid) and {comp.engine} {comp.engine_version}'s (dashed)",
                  fontsize=8)
     if fig is not None:
+        from synth.report.plot import add_caption
+
         fig.tight_layout()
+        add_caption(fig, "Closed-loop paths of the reference point: synth's rigid, quasi-static simulation (solid) "
+                         f"and {comp.engine} {comp.engine_version} (dashed: inertia, compliant contact), per command; "
+                         "the mobile polygon at the start (blue) and the goal (green, dashed).")
     return fig

@@ -106,7 +106,8 @@ def _sim_info(problem: Any, method: str, solver: str | None) -> tuple[SimInfo, A
     return info, res
 
 
-def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, images: bool = True) -> ProblemReport:
+def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, images: bool = True,
+                    engine: str | None = None) -> ProblemReport:
     """Analyse one problem file for the report; never raises for a problem's own errors.
 
     Parameters
@@ -119,6 +120,8 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
         qpsolvers backend of the QP (default ``"daqp"``).
     images : bool
         Draw the pictures (contact situation and the two closed-loop paths).
+    engine : str, optional
+        Also cross-check both commands on this engine (``"mujoco"`` or ``"drake"``, installed).
     """
     t0 = time.perf_counter()
     stem = Path(path).stem
@@ -126,7 +129,7 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
     from synth.errors import SynthError
 
     try:
-        _analyze(rep, solver, images)
+        _analyze(rep, solver, images, engine)
     except SynthError as exc:  # outside the guarded stages (e.g. the contact state): shown as an error
         rep.error = ErrorInfo.of(exc)
     except Exception as exc:  # noqa: BLE001 - one problem's bug must not stop the report; it is shown
@@ -135,7 +138,7 @@ def analyze_problem(path: str, index: int = 0, *, solver: str | None = None, ima
     return rep
 
 
-def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
+def _analyze(rep: ProblemReport, solver: str | None, images: bool, engine: str | None = None) -> None:
     import numpy as np
 
     from synth.commands.synthesize import synthesize
@@ -190,6 +193,17 @@ def _analyze(rep: ProblemReport, solver: str | None, images: bool) -> None:
         rep.sims[method], results[method] = _sim_info(problem, method, solver)
     if images:
         _draw(rep, problem, v_t, cmds, results)
+    if engine is not None:
+        from synth.report.engine import engine_info
+
+        try:
+            rep.engine, png = engine_info(problem, results, engine)
+        except SynthError as exc:  # the engine cannot represent the problem: said in the report
+            cells = {m: {"text": f"error: {type(exc).__name__}", "ok": None, "title": str(exc)} for m in SIM_METHODS}
+            rep.engine = {"engine": engine, "engine_version": "", "cells": cells, "wall_time_s": 0.0}
+            png = None
+        if png is not None and images:
+            rep.images["engine-paths"] = png
 
 
 def figures(problem: Any, v_t: Any, cmds: dict[str, Any], results: dict[str, Any]) -> dict[str, Callable[[], Any]]:

@@ -91,7 +91,14 @@ SUMMARY_GROUPS = [("", 3), ("qp vs closed-form", 2), ("paper-literal vs closed-f
 
 
 def summary_table(report: Report) -> Table:
-    """The first table: one row per problem."""
+    """The first table: one row per problem (and, when an engine ran, its agreement per command)."""
+    from synth.report import engine as engine_part
+
+    eng = engine_part.engine_name(report.problems)
+    columns, groups = list(SUMMARY_COLUMNS), list(SUMMARY_GROUPS)
+    if eng is not None:
+        columns += [CF, QP]
+        groups.append((f"{'MuJoCo' if eng == 'mujoco' else eng.capitalize()} agrees", 2))
     rows: list[list[Cell]] = []
     keys = []
     for p in report.problems:
@@ -99,12 +106,12 @@ def summary_table(report: Report) -> Table:
         name = Cell(p.name, "name wrap", p.path, "problem", link=f"#{p.slug}")
         if p.load_error is not None:
             rows.append([name, Cell(f"error: {p.load_error.short()}", "err", "", "error",
-                                    colspan=len(SUMMARY_COLUMNS) - 1)])
+                                    colspan=len(columns) - 1)])
             continue
         if p.error is not None or p.internal_error is not None:
             text = (f"error: {p.error.short()}" if p.error is not None
                     else f"internal error: {(p.internal_error or '').strip().splitlines()[-1]}")
-            rows.append([name, Cell(text, "err", "", "error", colspan=len(SUMMARY_COLUMNS) - 1)])
+            rows.append([name, Cell(text, "err", "", "error", colspan=len(columns) - 1)])
             continue
         dq, rq = p.qp_difference()
         dl, rl = p.literal_difference()
@@ -131,8 +138,10 @@ def summary_table(report: Report) -> Table:
                            ("position", "position")):
             row += [_margin_cell(p.closed_form, name_, f"{key}_cf"), _margin_cell(p.qp, name_, f"{key}_qp")]
         row += [_sim_cell(p, "closed-form", "sim_cf"), _sim_cell(p, "qp", "sim_qp")]
+        if eng is not None:
+            row += engine_part.summary_cells(p, (CF, QP))
         rows.append(row)
-    return Table(SUMMARY_COLUMNS, rows, SUMMARY_GROUPS, id="summary", cls="summary", row_keys=keys)
+    return Table(columns, rows, groups, id="summary", cls="summary", row_keys=keys)
 
 
 # Per-problem sections -------------------------------------------------------------------------
@@ -422,6 +431,9 @@ def problem_section(p: ProblemReport) -> list[Block]:
     blocks += _forward_blocks(p)
     blocks += _margins_blocks(p)
     blocks += _sim_blocks(p)
+    from synth.report.engine import section_blocks
+
+    blocks += section_blocks(p)
     return blocks
 
 

@@ -152,6 +152,8 @@ class ProblemReport:
     sims: dict[str, SimInfo] = field(default_factory=dict)
     images: dict[str, bytes] = field(default_factory=dict)
     image_errors: dict[str, str] = field(default_factory=dict)
+    #: the engine cross-check (:func:`synth.report.engine.engine_info`), None when no engine ran
+    engine: dict[str, Any] | None = None
     seconds: float = 0.0
 
     @property

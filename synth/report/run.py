@@ -49,7 +49,7 @@ def _default_jobs() -> int:
 
 
 def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None = None, images: bool = True,
-            progress: bool = True) -> tuple[list[ProblemReport], int]:
+            progress: bool = True, engine: str | None = None) -> tuple[list[ProblemReport], int]:
     """Analyse every problem (in ``jobs`` worker processes) in input order; one stderr line each.
 
     A Ctrl-C stops the workers at once and raises :class:`synth.analysis.pool.Interrupted` whose
@@ -69,7 +69,7 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
     try:
         if jobs <= 1:
             for i, p in enumerate(paths):
-                rep = analyze_problem(p, i, solver=solver, images=images)
+                rep = analyze_problem(p, i, solver=solver, images=images, engine=engine)
                 with deferred_sigint():     # kept and reported, or neither
                     out[i] = rep
                     report(rep, i + 1)
@@ -79,7 +79,7 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
             # fork: no re-import in the workers, and `python -m synth` has no __main__ guard for spawn.
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
             with process_pool(jobs, mp.get_context(method)) as pool:
-                call = functools.partial(_analyze_indexed, solver=solver, images=images)
+                call = functools.partial(_analyze_indexed, solver=solver, images=images, engine=engine)
                 for done, ((i, p), fut) in enumerate(pool.imap_unordered(call, enumerate(paths)), 1):
                     try:
                         rep = fut.result()
@@ -96,16 +96,18 @@ def run_all(paths: Sequence[str], *, jobs: int | None = None, solver: str | None
     return [r for r in out if r is not None], jobs
 
 
-def _analyze_indexed(item: tuple[int, str], *, solver: str | None, images: bool) -> ProblemReport:
+def _analyze_indexed(item: tuple[int, str], *, solver: str | None, images: bool,
+                     engine: str | None = None) -> ProblemReport:
     """:func:`analyze_problem` of ``(index, path)`` (for the pool)."""
     i, p = item
-    return analyze_problem(p, i, solver=solver, images=images)
+    return analyze_problem(p, i, solver=solver, images=images, engine=engine)
 
 
 def build_report(paths: Sequence[str], out_dir: str | Path | OutputDir, *, jobs: int | None = None,
-                 solver: str | None = None, progress: bool = True) -> Report:
+                 solver: str | None = None, progress: bool = True, engine: str | None = None) -> Report:
     """Analyse ``paths`` and write ``index.html``, ``report.md``, ``report.json`` and ``img/*.png``
-    into ``out_dir`` (see :func:`write_report`).
+    into ``out_dir`` (see :func:`write_report`); ``engine``: also cross-check every command on that engine
+    (:mod:`synth.report.engine`).
 
     Returns the :class:`Report` (``files`` names what was written). On Ctrl-C the problems that
     finished are written as a report marked partial, then :class:`synth.analysis.pool.Interrupted` is
@@ -118,7 +120,7 @@ def build_report(paths: Sequence[str], out_dir: str | Path | OutputDir, *, jobs:
     t0 = time.perf_counter()
     stopped: Interrupted | None = None
     try:
-        reps, used = run_all(paths, jobs=jobs, solver=solver, progress=progress)
+        reps, used = run_all(paths, jobs=jobs, solver=solver, progress=progress, engine=engine)
     except Interrupted as exc:
         stopped = exc
         reps, used = exc.result
@@ -215,6 +217,7 @@ def report_document(report: Report) -> dict[str, Any]:
                                "paper_literal_motion_vs_v_t": {"abs": ld, "rel": lr}}})
         d["images"] = {k: f"img/{image_file(p, k)}" for k in p.images}
         d["image_errors"] = dict(p.image_errors)
+        d["engine"] = p.engine
         d["wall_time_s"] = p.seconds
         probs.append(d)
     total = len(report.problems) if report.total is None else report.total

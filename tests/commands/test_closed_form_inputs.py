@@ -140,7 +140,7 @@ def test_paper_literal_cone_edge_is_built_from_the_unit_normal(goal_x, sense):
     n_hat = np.array([0.0, 1.0, -0.5]) / np.sqrt(1.25)
     e = n_hat + sense * 0.3 * np.array([1.0, 0.0, 0.25])
     assert np.allclose(cmd.v_f, -0.5 * e / np.linalg.norm(e), atol=1e-14)
-    assert cmd.method == "closed-form (paper-literal)"
+    assert cmd.method == "paper-literal"
 
 
 def test_paper_literal_tie_goes_to_e_plus():
