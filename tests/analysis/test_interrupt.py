@@ -222,7 +222,7 @@ def test_ctrl_c_stops_compare_and_writes_the_finished_problems_marked_partial(tm
     """`compare` over twelve problems, SIGINT after the first finished: exit 130, no traceback, no worker left, and
     the report (HTML, Markdown, JSON, pictures) holds the finished problems, marked partial."""
     out = tmp_path / "rep"
-    run = Run(["compare", *[str(CHAMFER)] * 12, "--out", str(out), "--jobs", str(jobs)], tmp_path)
+    run = Run(["compare", *[str(CHAMFER)] * 12, "--out", str(out), "--jobs", str(jobs), "--engine", "none"], tmp_path)
     run.wait_for(lambda: b"[1/12]" in run.err)
     run.interrupt()
     rc, _, stderr = run.finish()

@@ -178,12 +178,13 @@ def test_compare_into_a_used_directory_keeps_no_stale_pictures(tmp_path):
     from synth.cli import main
 
     out = tmp_path / "rep"
-    assert main(["compare", str(TIPPING), str(CHAMFER), "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    assert main(["compare", str(TIPPING), str(CHAMFER), "--out", str(out), "--jobs", "1", "--quiet",
+                 "--engine", "none"]) == 0
     before = {f.name for f in (out / "img").iterdir()}
     assert any(n.startswith("02-") for n in before)
     (out / "img" / "my-sketch.png").write_bytes(b"not synth's")
     (out / "README.txt").write_text("my notes")
-    assert main(["compare", str(CHAMFER), "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    assert main(["compare", str(CHAMFER), "--out", str(out), "--jobs", "1", "--quiet", "--engine", "none"]) == 0
     after = {f.name for f in (out / "img").iterdir()}
     assert after - {"my-sketch.png"} == {"01-peg-at-chamfer-situation.png", "01-peg-at-chamfer-sim-closed-form.png",
                                          "01-peg-at-chamfer-sim-qp.png", "01-peg-at-chamfer-time-closed-form.png",
