@@ -483,6 +483,7 @@ def test_bad_command_line_fails_cleanly(name: str, argv: list[str], pattern: str
     assert re.search(pattern, line), errors[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", [["predict", B, "--velocity", "-1,0,0", "--json"],
                                   ["predict", B, "--velocity", "-.5,-1e-3,0"],
                                   ["simulate", B, "--velocity", "-1,0,0", "--max-steps", "2"]])

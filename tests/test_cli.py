@@ -39,6 +39,7 @@ def test_geometry_json_has_the_documented_keys_and_values():
     assert np.isclose(np.linalg.norm(d["c_edge_tangent"]), 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["qp", "closed-form"])
 def test_command_json_has_the_documented_keys(method):
     """`synth command --json` gives method, v_c, v_t, v_f, predicted, margins, solver; v_c = v_t + v_f."""

@@ -73,6 +73,7 @@ def test_documentation_files_exist() -> None:
     assert {"problem-format.md", "conventions.md", "api.md"} <= {p.name for p in DOCS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", [p for p in DOCS if _blocks(p, "python")], ids=lambda p: p.name)
 def test_python_blocks_run(path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The file's python blocks run in sequence, in one namespace, from the repository root."""
@@ -82,6 +83,7 @@ def test_python_blocks_run(path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
         exec(compile(body, f"{path.name}, block at line {line}", "exec"), namespace)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("path", "line", "cmd", "shown"), CONSOLE,
                          ids=[f"{c[0].name}:{c[1]}:{c[2]}" for c in CONSOLE])
 def test_console_commands_succeed_and_show_real_output(path: Path, line: int, cmd: str, shown: list[str]) -> None:
@@ -93,6 +95,7 @@ def test_console_commands_succeed_and_show_real_output(path: Path, line: int, cm
     assert not missing, f"{path.name}:{line}: `{cmd}` does not print {missing}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("path", "line", "cmd", "shown"), TEXT, ids=[f"{c[0].name}:{c[1]}:{c[2]}" for c in TEXT])
 def test_failing_examples_fail_as_shown(path: Path, line: int, cmd: str, shown: list[str]) -> None:
     """A `$ synth ...` line of a text block exits non-zero and prints the lines shown under it."""

@@ -118,6 +118,7 @@ def check_partial_outputs(out: Path, k: int, n: int) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("workers", "target"), [(1, "group"), (2, "group"), (2, "parent")])
 def test_ctrl_c_stops_a_sweep_keeps_every_finished_sample_and_exits_130(tmp_path, workers, target):
     """SIGINT mid-run: exit 130, no traceback, no process of the run left, the kept samples named on stderr, and
@@ -147,6 +148,7 @@ def test_ctrl_c_stops_a_sweep_keeps_every_finished_sample_and_exits_130(tmp_path
     assert json.dumps(rec["rows"]) == json.dumps(run_sample(spec))
 
 
+@pytest.mark.slow
 def test_ctrl_c_without_out_prints_the_partial_summary(tmp_path):
     """Without --out, SIGINT still exits 130 cleanly and prints the summary of the samples that finished."""
     run = Run(sweep_args(None, 2000, 2), tmp_path, env={"SYNTH_PROGRESS": "1"})
@@ -188,6 +190,7 @@ def test_an_interrupted_then_resumed_sweep_equals_an_uninterrupted_one(tmp_path)
     assert sorted(samples_in(out / "samples.jsonl")) == list(range(n))
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_sweep_with_other_parameters(tmp_path):
     """--resume with another seed or another file: exit 1, one line saying what differs; the records are kept."""
     out = tmp_path / "d"
@@ -217,6 +220,7 @@ def test_resume_refuses_a_sweep_with_other_parameters(tmp_path):
 # --------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_ctrl_c_stops_compare_and_writes_the_finished_problems_marked_partial(tmp_path, jobs):
     """`compare` over twelve problems, SIGINT after the first finished: exit 130, no traceback, no worker left, and

@@ -31,6 +31,7 @@ def _free_box(y: float, phi: float = 0.0, mu: float = 0.3, goal=(0.0, 0.25, 0.0)
 EXPECTED = {("peg-in-hole-wedging-mu1", "closed-form"): "jammed"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["closed-form", "qp"])
 @pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])
 def test_problem_files_reach_goal_without_penetration(path, method):
@@ -82,6 +83,7 @@ def test_pushing_straight_down_jams_immediately():
     assert res.steps[-1].modes == ("stick", "stick")
 
 
+@pytest.mark.slow
 def test_trajectory_and_picture_files(tmp_path):
     """`synth simulate --out` writes a CSV trajectory with one row per step and a PNG picture."""
     f = ROOT / "problems" / "box-on-table.toml"
@@ -100,6 +102,7 @@ def test_trajectory_and_picture_files(tmp_path):
     assert out.stdout.count("{") >= 1 and "wrote" not in out.stdout  # --json: one document, the paths in it
 
 
+@pytest.mark.slow
 def test_simulate_cli_exit_code_tells_goal():
     """`synth simulate` exits 0 at the goal and 3 otherwise, without a traceback."""
     f = ROOT / "problems" / "box-on-table.toml"

@@ -106,6 +106,7 @@ def test_different_seeds_differ(box, ref):
     assert same.rows == ref.rows[:1]   # a prefix of the same seed
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(box, ref):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=":0") as cl:
@@ -172,6 +173,7 @@ def test_plant_of_a_task_starts_free_and_moves_the_hole():
         assert lo <= plant.base.mu <= hi
 
 
+@pytest.mark.slow
 def test_sweep_cli_writes_csv_summary_and_plots(tmp_path):
     cmd = [sys.executable, "-m", "synth", "sweep", str(PEG_TASK), "--samples", "2", "--workers", "1", "--seed", "3",
            "--scales", "1,2", "--methods", "closed-form", "--start-error", "0.01,0.01,0.02", "--out", str(tmp_path),
@@ -247,6 +249,7 @@ def test_resume_refuses_records_of_another_sweep(tmp_path):
         sweep(src, 2, workers=1, records=tmp_path / "none.jsonl", resume=True)
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_raises_with_its_partial_result(tmp_path, monkeypatch):
     """A KeyboardInterrupt in sample 2 (of 5, in process): Interrupted carries samples 0 and 1, recorded, and the
     summary, CSV and plot titles say partial: 2 of 5 samples."""
@@ -279,6 +282,7 @@ def test_an_interrupted_sweep_raises_with_its_partial_result(tmp_path, monkeypat
     assert done.resumed == 2 and not done.partial and "partial" not in done.csv_text()
 
 
+@pytest.mark.slow
 def test_a_sweep_interrupted_before_any_sample_writes_empty_partial_outputs(tmp_path, monkeypatch):
     """Ctrl-C before the first sample finishes: Interrupted with no rows; the outputs are still written (no
     warning, e.g. of an empty plot legend) and say partial: 0 of 3 samples."""

@@ -115,6 +115,7 @@ def test_problem_level_errors_keep_their_fields():
     assert info.value.reason == "file not found"
 
 
+@pytest.mark.slow
 def test_task_cli(tmp_path):
     out = subprocess.run([sys.executable, "-m", "synth", "task", str(PEG), "--method", "closed-form", "--json",
                           "--out", str(tmp_path)], capture_output=True, text=True, check=True).stdout

@@ -86,6 +86,7 @@ def test_margins_report_uniqueness_not_existence_on_the_wedging_peg():
     assert math.isnan(m.mu_interval[0]) and m.certified_scale == 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["peg-in-hole-wedging-mu1", "peg-in-hole-two-contacts"])
 def test_mu_interval_ends_where_the_outcome_stops_being_unique(name):
     """The reported mu interval stops where ambiguity starts: just beyond its upper end the outcome is not
@@ -145,6 +146,7 @@ def _two_contacts_any_b(draw):
     return replace(sc.problem, damping=_spd(draw))
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 60})
 @given(pr=_two_contacts_any_b())
 def test_no_false_refusal_with_two_sliding_contacts(pr):

@@ -63,6 +63,7 @@ def test_mu_interval_matches_brute_force_one_contact():
         assert iv[0] <= pr.mu <= iv[1]
 
 
+@pytest.mark.slow
 def test_mu_interval_matches_scan_two_contacts():
     """The friction intervals of a two-contact command (exact, from the breakpoints of the mode conditions)
     agree with a scan of the forward model."""
@@ -101,6 +102,7 @@ def test_one_contact_perturbation_margins_match_brute_force(which):
     assert abs(got - brute) <= (grid[1] - grid[0]) + 1e-9, (got, brute)
 
 
+@pytest.mark.slow
 def test_two_contact_angle_margin_matches_grid():
     """Two contacts: the tolerated normal-angle box agrees with a 2-D grid search (infinity norm)."""
     pr = load_problem(ROOT / "problems" / "box-on-table.toml")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -16,6 +17,7 @@ from synth.geometry.state import contact_state
 from ..strategies import SETTINGS, scenarios
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 60})
 @given(st.lists(scenarios(n_contacts=1), min_size=1, max_size=6), st.integers(0, 2**31))
 def test_batch_agrees_with_single_call_qp(scs, seed):

@@ -59,6 +59,7 @@ def test_qp_controller_gives_the_nominal_qp_at_each_pose() -> None:
         assert got.predicted is not None and got.predicted.status == "unique"
 
 
+@pytest.mark.slow
 def test_robust_controller_is_the_degraded_command_with_the_previous_fraction_as_hint() -> None:
     """robust=None with [uncertainty]: each call is degraded_command at the pose's state with the previous call's
     set_scale as hint (a set too large to be met is covered in part, call after call)."""

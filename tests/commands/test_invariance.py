@@ -93,6 +93,7 @@ def test_commands_of_problem_files_scale_with_the_lengths(path):
     _check_length_invariance(load_problem(path))
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 25})
 @given(sc=scenarios(n_contacts=1) | scenarios(n_contacts=2))
 def test_random_commands_do_not_depend_on_the_scale_of_b(sc):
@@ -100,6 +101,7 @@ def test_random_commands_do_not_depend_on_the_scale_of_b(sc):
     _check_damping_invariance(sc.problem)
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 25})
 @given(sc=scenarios(n_contacts=1) | scenarios(n_contacts=2))
 def test_random_commands_scale_with_the_lengths(sc):

@@ -79,6 +79,7 @@ def test_nominal_qp_is_the_general_qp_in_other_coordinates(sc, stick, seed):
         assert np.allclose(general.velocity_maps[0] @ x, nominal.velocity_maps[0] @ y, atol=1e-9)
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 40})
 @given(scenarios(n_contacts=1) | scenarios(n_contacts=2), st.integers(0, 2**31))
 def test_nominal_and_general_qp_have_the_same_optimum(sc, seed):
@@ -94,6 +95,7 @@ def test_nominal_and_general_qp_have_the_same_optimum(sc, seed):
     assert np.allclose(nominal.command(yn), xg[:3], atol=1e-9 * max(1.0, float(abs(xg).max())))
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 15})
 @given(scenarios(n_contacts=2), st.integers(0, 2**31))
 def test_direct_daqp_agrees_with_osqp_through_qpsolvers(sc, seed):
@@ -188,6 +190,7 @@ def test_infeasible_qp_returns_none():
         assert x is None and info.status == "infeasible"
 
 
+@pytest.mark.slow
 @settings(**{**SETTINGS, "max_examples": 40})
 @given(scenarios(n_contacts=1) | scenarios(n_contacts=2), st.integers(0, 2**31), st.integers(1, 4),
        st.sampled_from(["desired", "stick", "mixed"]))

@@ -65,6 +65,7 @@ def test_qp_reproduces_closed_form_one_contact_random(sc, b, push):
     _assert_rel(synthesize(pr, nominal=True, predict=False).v_c, cf.v_c)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=2, mu=0.25), st.floats(0.2, 4.0), st.floats(0.2, 4.0))
 def test_qp_reproduces_closed_form_two_contacts_with_beta(sc, b0, b1):
@@ -86,6 +87,7 @@ def _random_spd(rng, cond=20.0):
     return Q @ np.diag(ev) @ Q.T
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=1), st.integers(0, 2**31))
 def test_any_spd_damping_moves_forward_model_at_v_t(sc, seed):

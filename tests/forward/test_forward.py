@@ -137,6 +137,7 @@ def check_against_lcp(state: ContactState, v_c: Array) -> Prediction:
 # ---------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("K", [1, 2, 3, 4])
 def test_every_solution_satisfies_balance_and_coulomb_in_physical_space(K: int) -> None:
     """Every reported solution balances forces and torques and obeys Coulomb at the material points."""
@@ -231,6 +232,7 @@ def test_solution_set_matches_lcp_on_random_problems_with_three_contacts() -> No
         check_against_lcp(state, rng.normal(size=3))
 
 
+@pytest.mark.slow
 def test_solution_set_matches_lcp_on_the_named_cases() -> None:
     """Box, wedge and the n'.e <= 0 lever agree with the LCP enumeration."""
     cases = [(box_state(), [1, -0.5, 0]), (box_state(), [0.2, -1, 0]), (box_state(), [0, 1, 0]),
@@ -579,6 +581,7 @@ def test_cli_predict_json() -> None:
     assert set(sol) >= {"v_o", "modes", "lam_n", "lam_t", "reaction"}
 
 
+@pytest.mark.slow
 def test_cli_predict_table_and_bad_velocity() -> None:
     """The human output is a table of modes and forces; a bad --velocity is an argparse error, not a traceback."""
     r = run_cli("predict", "problems/box-on-table.toml", "--velocity", "0.2,-1,0")
@@ -590,6 +593,7 @@ def test_cli_predict_table_and_bad_velocity() -> None:
         assert "--velocity" in r.stderr and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_cli_predict_prints_a_huge_command_exactly_scaled() -> None:
     """`--velocity=1e308,-1e308,0` prints 1e308 times the motion of (1, -1, 0), not NaN shown as 0 (issue 10)."""
     r = run_cli("predict", "problems/box-on-table.toml", "--velocity=1e308,-1e308,0", "--json")

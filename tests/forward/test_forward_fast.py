@@ -189,6 +189,7 @@ def test_generic_inverse_path_equals_reference(monkeypatch: pytest.MonkeyPatch) 
     assert n > 1000
 
 
+@pytest.mark.slow
 def test_fast_path_is_invariant_to_scaling_like_the_reference() -> None:
     """Scaling v_c by 1e-6 or 1e6 and B by 1e3 keeps the fast path equal to the reference."""
     rng = np.random.default_rng(5)

@@ -75,6 +75,7 @@ def _compare(rng: np.random.Generator, n: int, K: int, per_state: int = 5) -> tu
     return outcomes, families, fallbacks
 
 
+@pytest.mark.slow
 def test_pruned_model_equals_reference_on_random_three_and_four_contact_states() -> None:
     """Same status and solutions (modes, v_o, forces, force ranges) as the reference, 3 and 4 contacts (quick)."""
     rng = np.random.default_rng(7)

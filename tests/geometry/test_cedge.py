@@ -98,6 +98,7 @@ def test_tangent_is_tangent_to_traced_intersection_curve(pair: tuple[str, str], 
     assert float(np.linalg.norm(t)) == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(two_contacts(("B", "B")))
 def test_two_type_b_tangent_matches_paper_eqs_15_17(sc: Scenario) -> None:

@@ -58,6 +58,7 @@ def test_gap_matches_exact_signed_distance_off_the_face(sc: Scenario, dp: np.nda
     assert contact_geometry(sc.problem, spec, pose).gap == pytest.approx(exact_gap(sc.problem, spec, p), abs=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["A", "B"])
 @settings(**SETTINGS)
 @given(st.data(), st.tuples(*[st.floats(-0.3, 0.3)] * 3).map(np.array))
@@ -160,6 +161,7 @@ def test_contact_frames_are_orthonormal_right_handed(sc: Scenario) -> None:
     np.testing.assert_allclose(g.n_hat, unit(fd), atol=1e-7)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), VELOCITY)
 def test_cone_edges_are_images_of_coulomb_edges_by_virtual_work(sc: Scenario, v: np.ndarray) -> None:

@@ -31,6 +31,7 @@ def test_every_placed_contact_is_detected(sc):
     assert {c.key() for c in sc.specs} <= found
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=1) | scenarios(n_contacts=2), st.floats(-math.pi, math.pi), st.floats(-3, 3),
        st.floats(-3, 3))
@@ -71,6 +72,7 @@ def test_type_a_contact_needs_the_fixed_vertex_edges_outside_the_mobile_edge():
     assert ("A", 0, 0, 0) not in _found(box, (inside,))
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(scenarios(n_contacts=2), st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.1, 0.1))
 def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):

@@ -44,6 +44,7 @@ def rotation_about_contact(sc: Scenario, alpha: float) -> np.ndarray:
     return np.array([xy[0], xy[1], sc.p[2] + sc.problem.rho * alpha])
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), OFFSET)
 def test_gap_function_is_exact_signed_distance(sc: Scenario, dp: np.ndarray) -> None:
@@ -54,6 +55,7 @@ def test_gap_function_is_exact_signed_distance(sc: Scenario, dp: np.ndarray) -> 
         assert float(f(p)) == pytest.approx(exact_gap(sc.problem, spec, p), abs=1e-12)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), OFFSET)
 def test_ad_gradient_equals_n_prime_and_finite_differences(sc: Scenario, dp: np.ndarray) -> None:
@@ -68,6 +70,7 @@ def test_ad_gradient_equals_n_prime_and_finite_differences(sc: Scenario, dp: np.
         np.testing.assert_allclose(grad, fd, atol=1e-7)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), OFFSET)
 def test_ad_hessian_equals_finite_differences_of_n_prime(sc: Scenario, dp: np.ndarray) -> None:
@@ -82,6 +85,7 @@ def test_ad_hessian_equals_finite_differences_of_n_prime(sc: Scenario, dp: np.nd
     np.testing.assert_allclose(H, fd, atol=1e-7)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), OFFSET)
 def test_hessian_closed_forms(sc: Scenario, dp: np.ndarray) -> None:
@@ -101,6 +105,7 @@ def test_hessian_closed_forms(sc: Scenario, dp: np.ndarray) -> None:
     np.testing.assert_allclose(H, expected, atol=1e-12)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact())
 def test_face_curvature_along_t_r_matches_rotation_curve(sc: Scenario) -> None:
@@ -119,6 +124,7 @@ def test_face_curvature_along_t_r_matches_rotation_curve(sc: Scenario) -> None:
         assert kappa == pytest.approx(-g.v_q / (np.linalg.norm(g.n_prime) * (r2 + sc.problem.rho**2)), abs=1e-12)
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact())
 def test_face_curvature_along_ruling_is_zero(sc: Scenario) -> None:
@@ -129,6 +135,7 @@ def test_face_curvature_along_ruling_is_zero(sc: Scenario) -> None:
     assert abs(exact_gap(sc.problem, spec, sc.p + 0.1 * g.t_s)) < 1e-12
 
 
+@pytest.mark.slow
 @settings(**SETTINGS)
 @given(one_contact(), st.floats(0, 2 * math.pi))
 def test_face_curvature_any_tangent_matches_projected_curve(sc: Scenario, theta: float) -> None:

@@ -88,6 +88,7 @@ def _record_replaces(monkeypatch):
     return calls
 
 
+@pytest.mark.slow
 def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
     """samples.csv, summary.json and both plots (and the manifest) each come from a temporary file in the same
     directory, renamed over the target."""
@@ -107,6 +108,7 @@ def test_every_sweep_output_is_renamed_into_place(tmp_path, monkeypatch):
     assert not [p for p in (tmp_path / "d").iterdir() if ".tmp" in p.name]
 
 
+@pytest.mark.slow
 def test_every_report_file_is_renamed_into_place(tmp_path, monkeypatch):
     """index.html, report.md, report.json and every picture of `compare` are written through a temporary file."""
     from synth.report.results import Report
@@ -172,6 +174,7 @@ def test_a_damaged_manifest_removes_nothing(tmp_path):
     assert (d / "index.html").read_text() == "x"
 
 
+@pytest.mark.slow
 def test_compare_into_a_used_directory_keeps_no_stale_pictures(tmp_path):
     """`compare` of two problems then of one into the same --out: img/ holds the new report's pictures and the
     user's file only, report.json lists one problem."""
@@ -194,6 +197,7 @@ def test_compare_into_a_used_directory_keeps_no_stale_pictures(tmp_path):
     assert [q["path"] for q in doc["problems"]] == [str(CHAMFER)] and doc["partial"] is False
 
 
+@pytest.mark.slow
 def test_simulate_into_a_used_directory_replaces_its_previous_trajectory(tmp_path, capsys):
     """`simulate --format csv` then `--format jsonl` of the same problem: the csv of the first run is removed,
     another problem's files stay."""

@@ -337,6 +337,7 @@ def _star(n: int) -> list[list[float]]:
     return np.column_stack((20 + r * np.cos(ang), 5 + r * np.sin(ang))).tolist()
 
 
+@pytest.mark.slow
 def test_a_10000_vertex_polygon_is_checked_and_10001_are_refused(tmp_path: Path) -> None:
     """`synth check` accepts box-on-table with a 10,000-vertex obstacle (a subprocess with a time limit: a hang
     guard; the time is in benchmarks/bench_check.py) and refuses 10,001 vertices naming the polygon."""

@@ -346,6 +346,7 @@ def _random_vertex_list(rng: np.random.Generator, mode: int) -> np.ndarray:
     return np.round(4 * v) / 4 if mode == 3 else v
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [0, 1, 2, 3])
 def test_defects_agree_with_the_quadratic_reference_on_random_vertex_lists(mode: int) -> None:
     """On 1500 random vertex lists per kind, the sweep finds the same first defect as the O(n^2) reference; a
@@ -385,6 +386,7 @@ def _comb(teeth: int) -> np.ndarray:
     return np.array(pts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["star", "comb", "comb-rotated", "comb-transposed"])
 def test_large_simple_polygons_are_valid(name: str) -> None:
     """Simple polygons of 4,000 to 10,000 vertices (random star, comb with 1,000 teeth, rotated, transposed and
@@ -441,6 +443,7 @@ def test_one_spike_in_a_large_polygon_is_found(k: int) -> None:
     assert segments_intersect(v[a], v[(a + 1) % n], v[b], v[(b + 1) % n], 1e-9)
 
 
+@pytest.mark.slow
 def test_diameter_is_the_largest_vertex_distance() -> None:
     """The hull-based diameter equals the all-pairs maximum, for small random polygons and for a 2,500-vertex
     convex one (rotating calipers), to the last bit."""
@@ -487,6 +490,7 @@ def reference_penetration(p: np.ndarray, q: np.ndarray, tol: float) -> str | Non
     return None
 
 
+@pytest.mark.slow
 def test_penetration_agrees_with_the_all_pairs_reference() -> None:
     """On 800 random pairs of simple polygons (integer grids, with touching edges and vertices, and stars), the
     bounding-box-restricted penetration test gives the reference's message."""

@@ -159,6 +159,7 @@ def section(tree: Node, slug: str, html: str) -> str:
 # --------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_report_files_are_written(built):
     """index.html, report.md, report.json and the pictures are written; one problem section each."""
     out = built["out"]
@@ -321,6 +322,7 @@ def test_relative_difference_is_nan_safe():
     assert pct(0.25) == "25\u00a0%" and pct(math.nan) == "-"
 
 
+@pytest.mark.slow
 def test_drawing_leaves_the_session_backend_and_pyplot_alone():
     """plot.py draws on bare Figures: the user's backend is not switched and no pyplot figure is left open."""
     code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt\n"
