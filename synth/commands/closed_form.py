@@ -113,15 +113,19 @@ def _edges_literal(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[li
         e = vec3.axpy(sense * g.mu, vf, base)
         e = vec3.scale(1.0 / vec3.norm(e), e)
         ne = vec3.dot(npr, e)
-        if ne <= PRESS_TOL * nn:
-            name = _EDGE_NAMES[sense]
-            raise IllPosedError(
-                f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
-                "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
-                "for this lever arm)")
+        _check_press(k, sense, ne, nn)
         senses.append(sense)
         edges.append(e)
     return senses, edges, modes, ties
+
+
+def _check_press(k: int, sense: int, ne: float, nn: float) -> None:
+    """Raise IllPosedError when contact ``k``'s chosen cone edge does not press it: ``n'.e <= PRESS_TOL |n'|``."""
+    if ne <= PRESS_TOL * nn:
+        raise IllPosedError(
+            f"contact {k}: the chosen friction-cone edge {_EDGE_NAMES[sense]} has n'.e = {ne:.4g} <= 0, so pushing "
+            "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
+            "for this lever arm)")
 
 
 def _edges(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str], list[int]]:
@@ -153,12 +157,7 @@ def _edges(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int],
         e = (e0 * ie, e1 * ie, e2 * ie)
         nn = math.sqrt(nx * nx + ny * ny + n2 * n2)
         ne = nx * e[0] + ny * e[1] + n2 * e[2]
-        if ne <= PRESS_TOL * nn:
-            name = _EDGE_NAMES[sense]
-            raise IllPosedError(
-                f"contact {k}: the chosen friction-cone edge {name} has n'.e = {ne:.4g} <= 0, so pushing "
-                "against it does not press the contact: sliding in this sense is ill-posed (mu too high "
-                "for this lever arm)")
+        _check_press(k, sense, ne, nn)
         senses.append(sense)
         edges.append(e)
     return senses, edges, modes, ties
