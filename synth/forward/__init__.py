@@ -53,8 +53,8 @@ import os
 from typing import Any
 
 from synth.errors import InputError
+from synth.forward.direct import predict_direct
 from synth.forward.fast import predict_fast
-from synth.forward.fast_many import predict_pruned
 from synth.forward.reference import ForwardModel, forward_model
 from synth.forward.results import MAX_CONTACTS, MODES, Prediction, Solution
 from synth.geometry.state import ContactState
@@ -114,9 +114,9 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
     method : {"auto", "reference"}, optional
         ``"auto"``: for ``K <= 2`` contacts, :func:`synth.forward.fast.predict_fast` (plain-float
         enumeration for one command, no per-state preparation; the same result), for three and
-        four :func:`synth.forward.fast_many.predict_pruned` (the reference's enumeration without
-        the assignments that cannot change the result), each handing degenerate and borderline
-        cases to the reference; ``"reference"``: always the prepared
+        four :func:`synth.forward.direct.predict_direct` (the reference's enumeration without the
+        assignments that cannot change the result, solved for this command), each handing
+        degenerate and borderline cases to the reference; ``"reference"``: always the prepared
         :class:`ForwardModel` (cached for the last state). Default :data:`DEFAULT_METHOD`
         (``"auto"``, or the environment variable ``SYNTH_FORWARD``).
 
@@ -148,7 +148,7 @@ def predict(state: ContactState, v_c: Any, *, tol: float = 1e-9, method: str | N
             if pred is not None:
                 return pred
         elif K <= 4:
-            pred = predict_pruned(state, v_c, tol=tol)
+            pred = predict_direct(state, v_c, tol=tol)
             if pred is not None:
                 return pred
     elif m != "reference":

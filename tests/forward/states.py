@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 import tomllib
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -162,3 +163,56 @@ def assert_same_prediction(got: Any, ref: Any, state: ContactState, v_c: Array, 
                  + [float(np.max(np.abs(np.where(np.isfinite(r), r, 0.0)))) for r in finite])
         for name in ("lam_n", "lam_t", "reaction", "lam_n_range", "lam_t_range"):
             assert close(getattr(a, name), getattr(b, name), sf), name
+
+
+def states(rng: np.random.Generator, n: int, K: int) -> Iterator[ContactState]:
+    """Random ``K``-contact states: random normals and lever arms (SPD or scalar damping), random polygons."""
+    for i in range(n):
+        kind = i % 3
+        if kind == 0:
+            yield random_state(rng, K, mu_max=1.5)
+        elif kind == 1:
+            yield polygon_state(rng, K)
+        else:
+            yield random_state(rng, K, mu_max=1.5, spd=False)
+
+
+def commands(state: ContactState, rng: np.random.Generator) -> Iterator[Array]:
+    """Random commands (of random size), commands pushing into each contact, on a friction cone's edge, and jamming
+    ones (``-B^-1`` of a positive combination of the normals)."""
+    B = np.asarray(state.damping)
+    N, F, mu = state.N, state.F, state.mu
+    K = N.shape[1]
+    yield rng.normal(size=3) * 10.0 ** rng.uniform(-2, 2)
+    yield rng.normal(size=3)
+    k = int(rng.integers(K))
+    n = N[:, k]
+    v = rng.normal(size=3)
+    yield v - (n @ v) / (n @ n) * n - rng.uniform(0.1, 2.0) * n
+    yield -np.linalg.solve(B, n + rng.choice([-1.0, 1.0]) * mu[k] * F[:, k])
+    yield -np.linalg.solve(B, N @ rng.uniform(0.1, 1.0, size=K))
+
+
+def distinct(vs: list[Array], tol: float) -> list[Array]:
+    """The vectors of ``vs`` that differ from every earlier one by more than ``tol`` (max norm)."""
+    out: list[Array] = []
+    for v in vs:
+        if not any(float(np.max(np.abs(v - w))) <= tol for w in out):
+            out.append(v)
+    return out
+
+
+def assert_finds_the_lcp_solutions(pred: Any, lcp: list[tuple[Array, Array, Array]], tol: float, ft: float) -> None:
+    """Each ``(v_o, lam_n, lam_t)`` of the LCP enumeration is exactly one solution of ``pred`` (velocity within
+    ``tol``), whose forces are the LCP's (within ``ft``), or contain them in their ranges for a force family."""
+    for v, ln, lt in lcp:
+        match = [s for s in pred.solutions if float(np.max(np.abs(s.v_o - v))) <= tol]
+        assert len(match) == 1
+        s = match[0]
+        if s.indeterminate:
+            assert s.lam_n_range is not None and s.lam_t_range is not None
+            assert np.all(s.lam_n_range[:, 0] - ft <= ln) and np.all(ln <= s.lam_n_range[:, 1] + ft)
+            assert np.all(s.lam_t_range[:, 0] - ft <= lt) and np.all(lt <= s.lam_t_range[:, 1] + ft)
+        else:
+            np.testing.assert_allclose(s.lam_n, ln, atol=ft)
+            np.testing.assert_allclose(s.lam_t, lt, atol=ft)

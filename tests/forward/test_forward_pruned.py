@@ -4,7 +4,6 @@ enumeration (synth.forward.reference) and the independent LCP twin (synth.forwar
 from __future__ import annotations
 
 import collections
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -13,6 +12,7 @@ from numpy.typing import NDArray
 import synth.forward as forward
 import synth.forward.reference as reference
 from synth.forward import predict
+from synth.forward.direct import predict_direct
 from synth.forward.fast_many import PrunedModel, predict_pruned
 from synth.forward.lcp import solve_all
 from synth.forward.reference import ForwardModel
@@ -20,37 +20,17 @@ from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
 
-from .states import assert_same_prediction, polygon_state, random_spd, random_state
+from .states import (
+    assert_finds_the_lcp_solutions,
+    assert_same_prediction,
+    commands,
+    distinct,
+    random_spd,
+    random_state,
+    states,
+)
 
 Array = NDArray[np.float64]
-
-
-def states(rng: np.random.Generator, n: int, K: int) -> Iterator[ContactState]:
-    """Random ``K``-contact states: random normals and lever arms (SPD or scalar damping), random polygons."""
-    for i in range(n):
-        kind = i % 3
-        if kind == 0:
-            yield random_state(rng, K, mu_max=1.5)
-        elif kind == 1:
-            yield polygon_state(rng, K)
-        else:
-            yield random_state(rng, K, mu_max=1.5, spd=False)
-
-
-def commands(state: ContactState, rng: np.random.Generator) -> Iterator[Array]:
-    """Random commands (of random size), commands pushing into each contact, on a friction cone's edge, and jamming
-    ones (``-B^-1`` of a positive combination of the normals)."""
-    B = np.asarray(state.damping)
-    N, F, mu = state.N, state.F, state.mu
-    K = N.shape[1]
-    yield rng.normal(size=3) * 10.0 ** rng.uniform(-2, 2)
-    yield rng.normal(size=3)
-    k = int(rng.integers(K))
-    n = N[:, k]
-    v = rng.normal(size=3)
-    yield v - (n @ v) / (n @ n) * n - rng.uniform(0.1, 2.0) * n
-    yield -np.linalg.solve(B, n + rng.choice([-1.0, 1.0]) * mu[k] * F[:, k])
-    yield -np.linalg.solve(B, N @ rng.uniform(0.1, 1.0, size=K))
 
 
 def _compare(rng: np.random.Generator, n: int, K: int, per_state: int = 5) -> tuple[collections.Counter[str], int,
@@ -100,14 +80,6 @@ def test_pruned_model_equals_reference_on_thousands_of_random_states() -> None:
         assert families >= 0.1 * n, families
 
 
-def _distinct(vs: list[Array], tol: float) -> list[Array]:
-    out: list[Array] = []
-    for v in vs:
-        if not any(float(np.max(np.abs(v - w))) <= tol for w in out):
-            out.append(v)
-    return out
-
-
 @pytest.mark.slow
 def test_pruned_model_finds_the_velocities_of_the_lcp_on_random_three_contact_states() -> None:
     """Every velocity of the Stewart-Trinkle LCP enumeration (an independent model) is a solution of the pruned
@@ -123,19 +95,9 @@ def test_pruned_model_finds_the_velocities_of_the_lcp_on_random_three_contact_st
             sv = max(1.0, float(np.linalg.norm(v_c)))
             sf = float(np.linalg.norm(state.damping, 2)) * sv
             tol, ft = 1e-6 * sv, 1e-6 * max(sf, 1.0)
-            lv = _distinct([v for v, _, _ in lcp], tol)
+            lv = distinct([v for v, _, _ in lcp], tol)
             assert len(lv) == len(pred.solutions), (pred.status, [s.v_o for s in pred.solutions], lv)
-            for v, ln, lt in lcp:
-                match = [s for s in pred.solutions if float(np.max(np.abs(s.v_o - v))) <= tol]
-                assert len(match) == 1
-                s = match[0]
-                if s.indeterminate:
-                    assert s.lam_n_range is not None and s.lam_t_range is not None
-                    assert np.all(s.lam_n_range[:, 0] - ft <= ln) and np.all(ln <= s.lam_n_range[:, 1] + ft)
-                    assert np.all(s.lam_t_range[:, 0] - ft <= lt) and np.all(lt <= s.lam_t_range[:, 1] + ft)
-                else:
-                    np.testing.assert_allclose(s.lam_n, ln, atol=ft)
-                    np.testing.assert_allclose(s.lam_t, lt, atol=ft)
+            assert_finds_the_lcp_solutions(pred, lcp, tol, ft)
             checked += 1
     assert checked >= 100
 
@@ -162,8 +124,9 @@ def test_degenerate_states_go_to_the_reference() -> None:
         assert_same_prediction(predict(st, v_c), ForwardModel(st).predict(v_c), st, v_c)
 
 
-def test_predict_uses_the_pruned_model_for_three_and_four_contacts(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The default predict decides three- and four-contact states without the reference model when it can."""
+def test_predict_uses_the_direct_model_for_three_and_four_contacts(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The default predict decides three- and four-contact states without the reference model when it can (the
+    direct model, synth.forward.direct), with the reference's result."""
     rng = np.random.default_rng(5)
     calls = []
 
@@ -176,13 +139,14 @@ def test_predict_uses_the_pruned_model_for_three_and_four_contacts(monkeypatch: 
     for K in (3, 4):
         for state in states(rng, 10, K):
             v_c = rng.normal(size=3)
-            pruned = predict_pruned(state, v_c)
+            direct = predict_direct(state, v_c)
             n = len(calls)
             pred = predict(state, v_c)
-            if pruned is not None:
+            if direct is not None:
                 decided += 1
                 assert len(calls) == n  # no reference model built
-                assert_same_prediction(pred, pruned, state, v_c, rtol=0.0)
+                assert_same_prediction(pred, direct, state, v_c, rtol=0.0)
+                assert_same_prediction(pred, ForwardModel(state).predict(v_c), state, v_c)
     assert decided >= 10
 
 
