@@ -9,12 +9,14 @@ position errors are independent per contact.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from synth._types import Array
 from synth.geometry.contact import ContactGeometry, ContactScalars
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
@@ -68,6 +70,15 @@ def vertex_scenarios(u: Uncertainty | None, n_contacts: int) -> list[Scenario]:
     With ``m`` uncertain parameters (the ``mu`` interval counts once, angle and position once per
     contact) there are ``1 + 2**m`` scenarios.
     """
+    return list(_vertex_scenarios(u, n_contacts))
+
+
+@functools.lru_cache(maxsize=64)
+def _vertex_scenarios(u: Uncertainty | None, n_contacts: int) -> tuple[Scenario, ...]:
+    return tuple(_vertices(u, n_contacts))
+
+
+def _vertices(u: Uncertainty | None, n_contacts: int) -> list[Scenario]:
     nominal = Scenario(None, (0.0,) * n_contacts, (0.0,) * n_contacts)
     if u is None:
         return [nominal]
@@ -93,4 +104,48 @@ def sample_scenarios(u: Uncertainty | None, n_contacts: int, n: int, rng: np.ran
         d = 0.0 if u is None else u.position
         out.append(Scenario(mu, tuple(float(x) for x in rng.uniform(-a, a, n_contacts)),
                             tuple(float(x) for x in rng.uniform(-d, d, n_contacts))))
+    return out
+
+
+def vertex_contacts(state: ContactState, u: Uncertainty | None) -> tuple[Array, Array, Array, Array, Array]:
+    """The contacts in every scenario of :func:`vertex_scenarios` (``u``) at once: ``(n_x, n_y, r_x, r_y, mu)``,
+    each of shape ``(K, S)``, the same floats as :func:`perturb_contact` gives scenario by scenario (an unperturbed
+    contact keeps its own ``n`` and ``r``)."""
+    K = len(state.contacts)
+    de, c, s, none, muv, same = _vertex_arrays(u, K)
+    k = np.array([(g.nx, g.ny, g.cx, g.cy, g.rx, g.ry, g.mu) for g in (geo.scalars for geo in state.contacts)])
+    knx, kny, kcx, kcy, krx, kry, kmu = k.T[:, :, None]
+    nx, ny = c * knx - s * kny, s * knx + c * kny
+    cx, cy = kcx + de * kny, kcy - de * knx
+    rx, ry = (kcx + krx) - cx, (kcy + kry) - cy
+    mu = np.where(none, kmu, muv)
+    if same.any():  # the contact itself (perturb_contact returns it unchanged)
+        for kk, j in zip(*np.nonzero(same), strict=True):
+            g = state.contacts[kk]
+            nx[kk, j], ny[kk, j] = (float(x) for x in g.n)
+            rx[kk, j], ry[kk, j] = (float(x) for x in g.r)
+            mu[kk, j] = float(g.mu)
+    return nx, ny, rx, ry, mu
+
+
+@functools.lru_cache(maxsize=64)
+def _vertex_arrays(u: Uncertainty | None, K: int) -> tuple[Array, ...]:
+    """Per contact and vertex scenario ``delta``, ``cos theta``, ``sin theta`` (shape ``(K, S)``), whether ``mu`` is
+    the nominal one and its value otherwise (``(1, S)``), whether nothing is perturbed (``(K, S)``); read-only."""
+    scenarios = _vertex_scenarios(u, K)
+    S = len(scenarios)
+    th = np.array([sc.theta for sc in scenarios], dtype=float).T.reshape(K, S)
+    de = np.array([sc.delta for sc in scenarios], dtype=float).T.reshape(K, S)
+    c = np.empty((K, S))
+    s = np.empty((K, S))
+    for t in set(th.ravel().tolist()):  # math.cos / math.sin, as perturb_contact (numpy's may round differently)
+        at = th == t
+        c[at] = math.cos(t)
+        s[at] = math.sin(t)
+    none = np.array([[sc.mu is None for sc in scenarios]])
+    muv = np.array([[0.0 if sc.mu is None else float(sc.mu) for sc in scenarios]])
+    same = (th == 0.0) & (de == 0.0) & none
+    out = (de, c, s, none, muv, same)
+    for a in out:
+        a.setflags(write=False)
     return out

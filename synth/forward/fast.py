@@ -81,7 +81,7 @@ from synth.forward.results import Prediction, Solution
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 
-__all__ = ["fallback_reason", "predict_fast"]
+__all__ = ["fallback_reason", "predict_fast", "predict_floats", "predict_status_floats"]
 
 
 
@@ -151,7 +151,19 @@ def _damping(state: ContactState) -> list[list[float]]:
         B = np.asarray(B, dtype=float)
         if B.shape != (3, 3):
             raise _Fallback("damping is not 3x3")
-    Bl: list[list[float]] = B.tolist()
+    return _damping_rows(B.tolist())
+
+
+def _damping_rows(Bl: Any) -> list[list[float]]:
+    """``Bl`` (three rows of three floats) validated: finite, exactly symmetric, positive definite."""
+    if not (type(Bl) is list and len(Bl) == 3 and all(type(r) is list and len(r) == 3 for r in Bl)
+            and all(type(x) is float for r in Bl for x in r)):
+        try:
+            Bl = [[float(x) for x in r] for r in Bl]
+        except (TypeError, ValueError):
+            raise _Fallback("damping is not three rows of three numbers") from None
+        if len(Bl) != 3 or any(len(r) != 3 for r in Bl):
+            raise _Fallback("damping is not 3x3")
     (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = Bl
     if not math.isfinite(b00 + b01 + b02 + b10 + b11 + b12 + b20 + b21 + b22):
         raise _Fallback("damping is not finite")
@@ -232,11 +244,67 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
         raise _Fallback("more than two contacts")
     B = state.damping
     Bl = B.tolist() if type(B) is np.ndarray and B.dtype is _F64 and B.shape == (3, 3) else _damping(state)
+    # The contacts: (n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu), the same floats as state.N, state.F.
+    cs: list[tuple[float, float, float, float, float, float, float]] = []
+    exact_types = type(state) is ContactState
+    for g in gs:
+        if exact_types and type(g) is ContactGeometry:
+            try:
+                nx, ny = g.n.tolist()
+                rx, ry = g.r.tolist()
+            except (AttributeError, TypeError, ValueError):
+                n, r = g.n, g.r
+                nx, ny, rx, ry = float(n[0]), float(n[1]), float(r[0]), float(r[1])
+            rho, mu = g.rho, g.mu
+            if type(mu) is not float:
+                mu = float(mu)
+            cs.append((nx, ny, (nx * ry - ny * rx) / rho, ny, -nx, (nx * rx + ny * ry) / rho, mu))
+        else:
+            cs.append(_contacts(state)[len(cs)])
+    return _predict_rows(Bl, cs, v_c, tol)
+
+
+def predict_floats(B: list[list[float]], cs: list[tuple[float, float, float, float, float, float, float]], v_c: Any, *,
+                   tol: float = 1e-9) -> Prediction | None:
+    """:func:`predict_fast` from plain floats: the damping ``B`` as three rows, per contact
+    ``(n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu)`` with ``v_f_x = n'_y``, ``v_f_y = -n'_x`` (the floats
+    :func:`predict_fast` reads from a :class:`ContactState`; at most two contacts) and the command ``v_c``
+    [length/s]. The same prediction as :func:`predict_fast` on a state with these floats, or ``None`` where that
+    hands the case to the reference."""
+    if len(cs) > 2 or any(c[3] != c[1] or c[4] != -c[0] for c in cs):
+        return None
+    try:
+        return _predict_rows(B, cs, v_c, tol)
+    except (_Fallback, ZeroDivisionError):
+        return None
+
+
+def predict_status_floats(B: list[list[float]], cs: list[tuple[float, float, float, float, float, float, float]],
+                          v_c: Any, *, tol: float = 1e-9) -> str | None:
+    """The ``status`` of :func:`predict_floats` (``"unique"``, ``"ambiguous"`` or ``"none"``), deciding everything
+    that decides it (every assignment, grouping, label and overflow test, with the same hand-backs) but building no
+    solution arrays; ``None`` where :func:`predict_fast` hands the case to the reference."""
+    if len(cs) > 2:
+        return None
+    for c in cs:
+        if c[3] != c[1] or c[4] != -c[0]:
+            return None
+    try:
+        return _predict_rows(B, cs, v_c, tol, True).status
+    except (_Fallback, ZeroDivisionError):
+        return None
+
+
+def _predict_rows(Bl: list[list[float]], cs: list[tuple[float, float, float, float, float, float, float]], v_c: Any,
+                  tol: float, status_only: bool = False) -> Prediction:
+    """The enumeration from the damping rows ``Bl`` and the contacts' rows ``cs`` (validated here); with
+    ``status_only`` its solutions are None (see :class:`synth.forward.fast_results._Ctx`)."""
+    K = len(cs)
     last = _last_damping[0]  # one tuple, read once: safe if several threads call
     if last is not None and Bl == last[0]:
         _, beta, Wh, wnorm = last
     else:
-        Bl = _damping(state)
+        Bl = _damping_rows(Bl)
         (b00, b01, b02), (_, b11, b12), (_, _, b22) = Bl
         beta = max(b00, b11, b22)
         # Wh = inverse of Bh = B / beta (symmetric), by cofactors.
@@ -264,27 +332,11 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
     s = vx * vx + vy * vy + vq * vq
     if s - s != 0.0:
         raise _Fallback("command is not finite, or |v_c|^2 overflows")
-    # The contacts: (n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu), the same floats as state.N, state.F;
-    # with |n'|, |v_f|, and the constants of the rejection thresholds.
-    cs: list[tuple[float, float, float, float, float, float, float]] = []
+    # |n'|, |v_f|, and the constants of the rejection thresholds.
     ln_: list[float] = []
     lf_: list[float] = []
     lmax = mumax = 0.0
-    exact_types = type(state) is ContactState
-    for g in gs:
-        if exact_types and type(g) is ContactGeometry:
-            try:
-                nx, ny = g.n.tolist()
-                rx, ry = g.r.tolist()
-            except (AttributeError, TypeError, ValueError):
-                n, r = g.n, g.r
-                nx, ny, rx, ry = float(n[0]), float(n[1]), float(r[0]), float(r[1])
-            rho, mu = g.rho, g.mu
-            if type(mu) is not float:
-                mu = float(mu)
-            c = (nx, ny, (nx * ry - ny * rx) / rho, ny, -nx, (nx * rx + ny * ry) / rho, mu)
-        else:
-            c = _contacts(state)[len(cs)]
+    for c in cs:
         nx, ny, nq, _, _, fq, mu = c
         t = nx + ny + nq + fq + mu
         if t - t != 0.0 or not mu >= 0.0:
@@ -293,7 +345,6 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
         Ln, Lf = _sqrt(u + nq * nq), _sqrt(u + fq * fq)
         if Ln < _UNIT or Lf < _UNIT:  # the bounds use |n'|, |v_f|, |n' -+ mu v_f| >= 1
             raise _Fallback("contact normal not a unit vector")
-        cs.append(c)
         ln_.append(Ln)
         lf_.append(Lf)
         if Ln > lmax:
@@ -316,7 +367,7 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
         raise _Fallback("damping ill-conditioned")
     # Rejections are conservative enough that no end of the sticking pair's force family is
     # rejected (see _finish): its tests are >= -2 tol sf, sf <= 2 max(|n'|, |v_f|) (1 + mu) max|lam|.
-    ctx = _Ctx(Bl, cs, ln_, lf_, s, s * beta, tol, (vx, vy, vq), wnorm, 3.0 * lmax * (1.0 + mumax))
+    ctx = _Ctx(Bl, cs, ln_, lf_, s, s * beta, tol, (vx, vy, vq), wnorm, 3.0 * lmax * (1.0 + mumax), status_only)
     vh = (vx / s, vy / s, vq / s)
     if K == 1:
         return _one(Wh, vh, ctx)

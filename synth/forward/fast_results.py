@@ -69,13 +69,16 @@ def _make_prediction(status: str, sols: tuple[Solution, ...]) -> Prediction:
 class _Ctx:
     """Per-call data shared by the enumeration and the result builders."""
 
-    __slots__ = ("Bl", "crej", "cs", "fs", "lf", "lim", "ln", "s", "tol", "v", "wnorm")
+    __slots__ = ("Bl", "crej", "cs", "fs", "lf", "lim", "ln", "s", "status_only", "tol", "v", "wnorm")
 
     def __init__(self, Bl: list[list[float]], cs: list[tuple[float, float, float, float, float, float, float]],
                  ln: list[float], lf: list[float], s: float, fs: float, tol: float, v: tuple[float, float, float],
-                 wnorm: float, crej: float) -> None:
+                 wnorm: float, crej: float, status_only: bool = False) -> None:
         self.Bl, self.cs, self.ln, self.lf, self.s, self.fs, self.tol, self.v = Bl, cs, ln, lf, s, fs, tol, v
         self.wnorm, self.crej, self.lim = wnorm, crej, 1e-4 / tol
+        #: Decide everything the result depends on (labels, overflow), but build no arrays: the solutions are
+        #: None (:func:`synth.forward.fast.predict_status_floats`).
+        self.status_only = status_only
 
 
 def _mode(x: float, tf: float, sl: float, tv: float) -> str:
@@ -151,6 +154,8 @@ def _solution(V: tuple[float, float, float], m: float, ln: list[float], lt: list
     res = _hypot(ux, uy, uq)
     if not res < _INF or not all(map(_isfinite, vals)):  # an overflow (huge B or v_c): the reference reports it
         raise _Fallback("a velocity or force overflows")
+    if ctx.status_only and rng is None:
+        return None  # type: ignore[return-value]
     if rng is None:
         arr = np.array(vals)
         if K == 1:
