@@ -20,6 +20,7 @@ with its round-off.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -27,8 +28,8 @@ from synth._types import Array, Vec3
 from synth.commands.result import PRESS_TOL, Command
 from synth.errors import IllPosedError
 from synth.geometry import vec3
-from synth.geometry.contact import ContactGeometry
-from synth.geometry.desired import STICK_REL_TOL, desired_velocity_floats, mode_of_slip
+from synth.geometry.contact import ContactScalars
+from synth.geometry.desired import STICK_REL_TOL, desired_velocity_scalars, mode_of_slip
 from synth.geometry.state import ContactState, contact_state
 from synth.model.problem import ContactSpec, Pose, Problem
 
@@ -60,38 +61,61 @@ def closed_form_from_state(state: ContactState, p2: Array, speed: float, push: f
     IllPosedError
         At the goal, for a degenerate C-edge, or when a chosen cone edge has ``n'.e <= 0``.
     """
-    contacts = state.contacts
     pose = state.pose
+    gs = tuple([g.scalars for g in state.contacts])
     p1 = (pose.x, pose.y, state.rho * pose.phi)
     p2t = (float(p2[0]), float(p2[1]), float(p2[2]))
-    v_t = desired_velocity_floats(contacts, p1, p2t, speed, paper_literal=paper_literal, tol=tol)
-    if paper_literal:
-        senses, edges, modes, ties = _edges_literal(contacts, v_t)
-    else:
-        senses, edges, modes, ties = _edges(contacts, v_t)
-    if len(contacts) == 1:
-        v_f = vec3.scale(-push, edges[0])
-    else:
-        w = vec3.axpy(beta[0], edges[0], vec3.scale(beta[1], edges[1]))
-        nw = vec3.norm(w)
-        if nw <= 1e-12:
-            raise IllPosedError("the weighted cone edges beta_i e_i + beta_j e_j cancel: no contact force direction")
-        v_f = vec3.scale(-push / nw, w)
-    vecs = np.array(((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]), v_t, v_f))
+    vecs, modes, details = _closed_form_parts(gs, p1, p2t, speed, push, beta, paper_literal, tol)
     v_c = vecs[0]
-    method = "paper-literal" if paper_literal else "closed-form"
     predicted = None
     if predict:
         from synth.forward import predict as forward_predict
 
         predicted = forward_predict(state, v_c)
-    return Command(method, v_c, vecs[1], vecs[2], tuple(modes), predicted,
-                   details={"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push, "speed": speed,
-                            "tie": bool(ties), "ties": ties})
+    return Command("paper-literal" if paper_literal else "closed-form", v_c, vecs[1], vecs[2], modes, predicted,
+                   details=details)
 
 
-def _edges_literal(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str],
-                                                                               list[int]]:
+def closed_form_scalars(gs: tuple[ContactScalars, ...], p1: Vec3, p2: Vec3, speed: float, push: float,
+                        beta: tuple[float, float] = (1.0, 1.0), *, tol: float = 1e-12) -> Command:
+    """:func:`closed_form_from_state` (``paper_literal=False``, ``predict=False``) from the contacts'
+    :class:`~synth.geometry.contact.ContactScalars` ``gs`` (one or two) and the configurations ``p1``, ``p2`` as
+    plain-float ``(x, y, q)`` [length]: no :class:`ContactState` (the control-rate path of
+    :meth:`synth.Controller.command`). The same floats in the same order, so the same command, bit for bit.
+    """
+    vecs, modes, details = _closed_form_parts(gs, p1, p2, speed, push, beta, False, tol)
+    return Command("closed-form", vecs[0], vecs[1], vecs[2], modes, None, details=details)
+
+
+def _closed_form_parts(gs: tuple[ContactScalars, ...], p1: Vec3, p2: Vec3, speed: float, push: float,
+                       beta: tuple[float, float], paper_literal: bool, tol: float) -> tuple[Array, tuple[str, ...],
+                                                                                          dict[str, Any]]:
+    """The rows ``(v_c, v_t, v_f)`` of an array ``(3, 3)`` [length/s], the desired modes and the details of the
+    closed-form command (Props. 5-8) for contacts ``gs`` at ``p1`` toward ``p2``."""
+    v_t = desired_velocity_scalars(gs, p1, p2, speed, paper_literal=paper_literal, tol=tol)
+    if paper_literal:
+        senses, edges, modes, ties = _edges_literal(gs, v_t)
+    else:
+        senses, edges, modes, ties = _edges(gs, v_t)
+    if len(gs) == 1:
+        e = edges[0]
+        v_f = (-push * e[0], -push * e[1], -push * e[2])
+    else:
+        (a0, a1, a2), (b0, b1, b2) = edges
+        b_0, b_1 = beta[0], beta[1]
+        c0, c1, c2 = b_1 * b0, b_1 * b1, b_1 * b2
+        w0, w1, w2 = b_0 * a0 + c0, b_0 * a1 + c1, b_0 * a2 + c2  # beta_i e_i + beta_j e_j
+        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if nw <= 1e-12:
+            raise IllPosedError("the weighted cone edges beta_i e_i + beta_j e_j cancel: no contact force direction")
+        s = -push / nw
+        v_f = (s * w0, s * w1, s * w2)
+    vecs = np.array(((v_t[0] + v_f[0], v_t[1] + v_f[1], v_t[2] + v_f[2]), v_t, v_f))
+    return vecs, tuple(modes), {"edges": [_EDGE_NAMES[s] for s in senses], "beta": beta, "push": push,
+                                "speed": speed, "tie": bool(ties), "ties": ties}
+
+
+def _edges_literal(gs: tuple[ContactScalars, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str], list[int]]:
     """Per contact: the sense, the cone edge ``e`` (the printed rule and cone from ``n_hat``), the desired mode; and
     the tied contacts."""
     senses = []
@@ -99,8 +123,7 @@ def _edges_literal(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[li
     modes = []
     ties = []
     vtn = vec3.norm(v_t)
-    for k, geo in enumerate(contacts):
-        g = geo.scalars
+    for k, g in enumerate(gs):
         npr, vf = g.n_prime, g.v_f
         mode = mode_of_slip(vec3.dot(vf, v_t), vtn, vec3.norm(vf))
         modes.append(mode)
@@ -128,15 +151,14 @@ def _check_press(k: int, sense: int, ne: float, nn: float) -> None:
             "for this lever arm)")
 
 
-def _edges(contacts: tuple[ContactGeometry, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str], list[int]]:
+def _edges(gs: tuple[ContactScalars, ...], v_t: Vec3) -> tuple[list[int], list[Vec3], list[str], list[int]]:
     """Per contact: the sense of Prop. 6 (the sign of the sliding speed ``v_f . v_t``, a tie to ``e_plus``), the cone
     edge ``e = unit(n' + sense mu v_f)``, the desired mode; and the tied contacts. The loop of
     :func:`_edges_literal` without its paper-literal branches, on plain floats inlined (the control-rate path)."""
     t0, t1, t2 = v_t
     vtn = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
     senses, edges, modes, ties = [], [], [], []
-    for k, geo in enumerate(contacts):
-        g = geo.scalars
+    for k, g in enumerate(gs):
         nx, ny, mu, rho = g.nx, g.ny, g.mu, g.rho
         n2, f2 = g.nq / rho, g.vq / rho  # n' = (nx, ny, n2), v_f = (ny, -nx, f2)
         slip = ny * t0 - nx * t1 + f2 * t2

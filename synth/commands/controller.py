@@ -33,14 +33,17 @@ import numpy as np
 
 from synth._types import Array
 from synth.checks import check_choice, check_count, check_instance, check_number, show
-from synth.commands.closed_form import closed_form_from_state
+from synth.commands.closed_form import closed_form_from_state, closed_form_scalars
 from synth.commands.result import Command
 from synth.errors import IllPosedError, InputError
 from synth.forward import predict as forward_predict
-from synth.geometry.contact import _basic_contact
+from synth.geometry.contact import ContactScalars, _basic_contact
 from synth.geometry.desired import desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
+from synth.model.kinds import KINDS
 from synth.model.problem import ContactSpec, Pose, Problem, Uncertainty, check_pose, check_problem, check_specs
+
+_tuple_new = tuple.__new__
 
 #: The methods of :class:`Controller`.
 METHODS = ("closed-form", "qp")
@@ -120,7 +123,25 @@ class Controller:
         #: ``B^-1``, computed once.
         self.W: Array = np.asarray(np.linalg.inv(problem.damping), dtype=float)
         self._p2 = problem.p2
+        self._p2t = (float(self._p2[0]), float(self._p2[1]), float(self._p2[2]))
         self._feat = [(problem.fixed[c.fixed], c.type, c.mobile_index, c.fixed_index, c.mu) for c in self.contacts]
+        #: Per contact: the kind's plain-float geometry, its features and ``mu`` (for :meth:`scalars`).
+        self._floats = [(KINDS[c.type].floats, problem.fixed[c.fixed], c.mobile_index, c.fixed_index, float(c.mu))
+                        for c in self.contacts]
+        #: The plain-float path of :meth:`command`: "closed-form", "qp" (the nominal QP with the default solver) or
+        #: None (the robust QP, or a backend asked for by name: through :meth:`command_at`).
+        self._fast: str | None = "closed-form" if method == "closed-form" else (
+            "qp" if unc is None and solver is None else None)
+        if self._fast == "qp":
+            from synth.commands.qp import fast_nominal as fn
+
+            c = problem.command
+            if len(specs) == 1:
+                self._units: Any = fn.nominal_units(problem.damping, self.W, c.speed, c.push)
+                self._nominal: Any = fn.nominal_command_scalars
+            else:
+                self._units = fn.two_contact_units(problem.damping, self.W, c.speed, c.push)
+                self._nominal = fn.two_contact_command_scalars
         self.reset()
 
     @property
@@ -145,15 +166,53 @@ class Controller:
         gs = tuple(_basic_contact(mob, f, kind, mi, fi, pose, rho, mu) for f, kind, mi, fi, mu in self._feat)
         return ContactState.with_inverse(gs, pr.damping, pose, rho, self.W)
 
+    def scalars(self, pose: Pose) -> tuple[ContactScalars, ...]:
+        """The controller's contacts at ``pose`` as plain floats: the :attr:`ContactGeometry.scalars
+        <synth.geometry.contact.ContactGeometry.scalars>` of :meth:`state`'s contacts (the same floats), without the
+        numpy geometry (the control-rate path of the closed form)."""
+        if type(pose) is not Pose or not math.isfinite(pose.x + pose.y + pose.phi):
+            check_pose(pose)
+        x, y, phi = pose.x, pose.y, pose.phi
+        mob, rho = self.problem.mobile, float(self.problem.rho)
+        out = []
+        for floats, fixed, mi, fi, mu in self._floats:
+            nx, ny, _, cx, cy, _, _, _, _ = floats(mob, fixed, mi, fi, x, y, phi)
+            rx, ry = x - cx, y - cy
+            out.append(_tuple_new(ContactScalars, (nx, ny, rx, ry, cx, cy, rho, mu, nx * ry - ny * rx,
+                                                   nx * rx + ny * ry)))
+        return tuple(out)
+
     def command(self, pose: Pose, predict: bool = True) -> Command:
         """The command at a measured ``pose``: geometry, command and (``predict``) the forward check there.
+
+        The closed form without the forward check works on plain floats (:meth:`scalars`,
+        :func:`synth.commands.closed_form.closed_form_scalars`): the same command, bit for bit, as
+        ``command_at(state(pose))``.
 
         Raises
         ------
         IllPosedError, InfeasibleError, SolverError
             As the method's synthesizer (e.g. at the goal, or when not even the nominal QP exists).
         """
+        if self._fast is not None:
+            if not predict and self._fast == "closed-form":
+                cmd = self.problem.command
+                return closed_form_scalars(self.scalars(pose), (pose.x, pose.y, self.problem.rho * pose.phi),
+                                           self._p2t, cmd.speed, cmd.push, cmd.beta, tol=self.tol)
+            if self._fast == "qp":
+                c = self._nominal_floats(pose)
+                if c is not None:
+                    if predict:
+                        c = Command(c.method, c.v_c, c.v_t, c.v_f, c.desired_modes,
+                                    forward_predict(self.state(pose), c.v_c), c.solver, c.details)
+                    return c
         return self.command_at(self.state(pose), predict=predict)
+
+    def _nominal_floats(self, pose: Pose) -> Command | None:
+        """The nominal QP command at ``pose`` on plain floats (:mod:`synth.commands.qp.fast_nominal`), or None
+        where the state path must decide (then :meth:`command_at` does)."""
+        return self._nominal(self.scalars(pose), (pose.x, pose.y, self.problem.rho * pose.phi), self._p2t,
+                             self.problem.command.beta, self._units, tol=self.tol)
 
     def command_many(self, poses: Iterable[Pose] | Array, predict: bool = True) -> list[Command]:
         """:meth:`command` at each pose of ``poses`` in order (Pose objects, or an array ``(n, 3)`` of

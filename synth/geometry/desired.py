@@ -13,9 +13,8 @@ import numpy as np
 
 from synth._types import Array, Vec3
 from synth.errors import IllPosedError
-from synth.geometry import vec3
 from synth.geometry.cedge import c_edge_direction
-from synth.geometry.contact import ContactGeometry
+from synth.geometry.contact import ContactGeometry, ContactScalars
 
 #: Relative sliding speed below which a contact's desired mode is "stick".
 STICK_REL_TOL = 1e-9
@@ -24,29 +23,42 @@ STICK_REL_TOL = 1e-9
 def desired_velocity_floats(contacts: tuple[ContactGeometry, ...], p1: Vec3, p2: Vec3, speed: float, *,
                        paper_literal: bool = False, tol: float = 1e-12) -> Vec3:
     """:func:`desired_velocity` on plain-float 3-tuples (the hot path)."""
+    return desired_velocity_scalars(tuple([g.scalars for g in contacts]), p1, p2, speed, paper_literal=paper_literal,
+                                    tol=tol)
+
+
+def desired_velocity_scalars(gs: tuple[ContactScalars, ...], p1: Vec3, p2: Vec3, speed: float, *,
+                             paper_literal: bool = False, tol: float = 1e-12) -> Vec3:
+    """:func:`desired_velocity` from the contacts' :class:`~synth.geometry.contact.ContactScalars` ``gs`` on
+    plain-float 3-tuples ``p1``, ``p2`` [length]; returns ``v_t`` as a 3-tuple [length/s] (the control-rate
+    path: no :class:`ContactGeometry` needed)."""
     d = (p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2])
-    dist = vec3.norm(d)
+    dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     if dist <= tol:
         raise IllPosedError(f"the start is already at the goal (|p2 - p1| = {dist:.3g}): there is no motion "
                             "to command")
-    if len(contacts) == 1:
-        g = contacts[0].scalars
-        alpha_r = d[2] / g.rho
+    if len(gs) == 1:
+        g = gs[0]
+        rho = g.rho
+        alpha_r = d[2] / rho
         ca, sa = math.cos(alpha_r), math.sin(alpha_r)
         cx, cy = (p1[0], p1[1]) if paper_literal else (g.cx, g.cy)
-        ax = cx + ca * g.rx - sa * g.ry
-        ay = cy + sa * g.rx + ca * g.ry
-        alpha_s = (p2[0] - ax) * g.ny - (p2[1] - ay) * g.nx
-        w = (-alpha_r * g.ry + alpha_s * g.ny, alpha_r * g.rx - alpha_s * g.nx, alpha_r * g.rho)
-        nw = vec3.norm(w)
+        rx, ry, nx, ny = g.rx, g.ry, g.nx, g.ny
+        ax = cx + ca * rx - sa * ry
+        ay = cy + sa * rx + ca * ry
+        alpha_s = (p2[0] - ax) * ny - (p2[1] - ay) * nx
+        w0, w1, w2 = -alpha_r * ry + alpha_s * ny, alpha_r * rx - alpha_s * nx, alpha_r * rho
+        nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         if nw <= tol:
             raise IllPosedError("the goal is reached neither by rotating about the contact point nor by "
                                 "sliding (alpha_r t_r + alpha_s t_s = 0): it lies off the C-face's tangent plane")
-        return vec3.scale(speed / nw, w)
-    if len(contacts) == 2:
-        t = c_edge_direction(contacts[0].scalars.n_prime, contacts[1].scalars.n_prime, d)
-        return vec3.scale(speed, t)
-    raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(contacts)}")
+        s = speed / nw
+        return (s * w0, s * w1, s * w2)
+    if len(gs) == 2:
+        a, b = gs
+        t = c_edge_direction((a.nx, a.ny, a.nq / a.rho), (b.nx, b.ny, b.nq / b.rho), d)
+        return (speed * t[0], speed * t[1], speed * t[2])
+    raise IllPosedError(f"the desired motion is defined for one or two contacts, not {len(gs)}")
 
 
 def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array, speed: float, *,
@@ -84,11 +96,15 @@ def desired_velocity(contacts: tuple[ContactGeometry, ...], p1: Array, p2: Array
 
 def desired_modes(contacts: tuple[ContactGeometry, ...], v_t: Array | Vec3) -> tuple[str, ...]:
     """Each contact's mode under the desired motion: the sign of its sliding speed ``v_f . v_t``."""
+    return desired_modes_scalars(tuple([g.scalars for g in contacts]), v_t)
+
+
+def desired_modes_scalars(gs: tuple[ContactScalars, ...], v_t: Array | Vec3) -> tuple[str, ...]:
+    """:func:`desired_modes` from the contacts' :class:`~synth.geometry.contact.ContactScalars` ``gs``."""
     t0, t1, t2 = (float(v_t[0]), float(v_t[1]), float(v_t[2])) if type(v_t) is not tuple else v_t
     scale = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
     out = []
-    for geo in contacts:
-        g = geo.scalars
+    for g in gs:
         f2 = g.vq / g.rho  # v_f = (n_y, -n_x, v_q / rho)
         out.append(mode_of_slip(g.ny * t0 - g.nx * t1 + f2 * t2, scale, math.sqrt(g.nx * g.nx + g.ny * g.ny + f2 * f2)))
     return tuple(out)

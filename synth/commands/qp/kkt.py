@@ -50,6 +50,13 @@ def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array
     others ``C x = bu`` (``bu = None``: zero). ``PCq``, if given, is ``[P; C; q']`` in one array, so that
     the gradient ``Px + q + C' lam = [x; lam; 1] @ PCq`` (``P`` symmetric) is one product."""
     ra = C @ x if bu is None else C @ x - bu
+    if ra.shape[0] > _MANY_ROWS:  # numpy's reductions (the same maxima; the gap's sums in another order)
+        rin, req_a = ra[:mi], ra[mi:]
+        pr = max(0.0, float(rin.max()) if mi else 0.0, float(np.abs(req_a).max()) if req_a.size else 0.0)
+        if lam is None:
+            return pr, 0.0, 0.0
+        g = P @ x + lam @ C + q if PCq is None else np.concatenate((x, lam, _ONE)) @ PCq
+        return pr, float(np.abs(g).max()), float(x @ g) - float(ra @ lam)
     r = ra.tolist()  # reductions on lists: cheaper than numpy's for the few rows of a command QP
     req = r[mi:]
     pr = max(0.0, max(r[:mi], default=0.0), max(req, default=0.0), -min(req, default=0.0))
@@ -61,3 +68,6 @@ def kkt_arrays(P: Array, q: Array, C: Array, bu: Array | None, mi: int, x: Array
 
 
 _ONE = np.ones(1)
+
+#: Above this many rows the residuals are reduced with numpy (e.g. the robust QP's push budget), below on lists.
+_MANY_ROWS = 100

@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+import synth.forward as _forward
 from synth._types import Array
-from synth.certify.scenarios import Scenario, perturb_state, vertex_scenarios
+from synth.certify.scenarios import Scenario, perturb_state, vertex_contacts, vertex_scenarios
 from synth.commands.qp.backends import solve_qp, stacked
 from synth.commands.qp.build import (
     CommandQP,
@@ -28,11 +29,16 @@ from synth.commands.qp.build import (
     force_targets,
     reaction_columns,
 )
+from synth.commands.qp.fast_nominal import assemble
+from synth.commands.qp.kkt_point import kkt_point
+from synth.commands.qp.margin2 import ReducedMarginQP, reduced_margin_qp
 from synth.commands.qp.nominal import build_nominal_qp_floats, nominal_parts
 from synth.commands.qp.split import unique_force_split
 from synth.commands.result import Command, SolverInfo
 from synth.errors import InfeasibleError, SolverError
 from synth.forward import predict as _forward_predict
+from synth.forward.fast_batch import contact_floats, unique_sliding
+from synth.forward.results import SLIDE_NEG, SLIDE_POS
 from synth.geometry import vec3
 from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
@@ -48,6 +54,12 @@ def _fibonacci_sphere(n: int) -> Array:
 
 
 _SPHERE = _fibonacci_sphere(400)
+
+#: The forward model's mode codes of the sliding modes (:mod:`synth.forward.results`).
+_CODES = {"slide+": SLIDE_POS, "slide-": SLIDE_NEG}
+
+#: ``[False]``: never reduce the two-contact margin QP (:mod:`synth.commands.qp.margin2`); the tests compare both.
+_REDUCE = [True]
 
 
 def _with_rows(qp: CommandQP, G: Array, h: Array) -> CommandQP:
@@ -140,7 +152,8 @@ class _Setup:
     states: list[ContactState]
     f_min: Array
     s_min: Array
-    qp: CommandQP
+    qp: CommandQP | None
+    uncertainty: Uncertainty | None = None
 
 
 def _desired(state: ContactState, p2: Array, speed: float, tol: float) -> tuple[tuple[float, float, float],
@@ -183,18 +196,26 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
 
     The QP is posed in normalized units (:func:`_units`: velocities by ``max(speed, push)``, forces by
     ``max(diag B) max(speed, push)``), so that its conditioning and its KKT check do not depend on the
-    scale of ``B`` or of the lengths. With daqp (the default) it goes from
-    :func:`synth.commands.qp.nominal.nominal_parts` straight to the solver; other backends get the same QP as a
+    scale of ``B`` or of the lengths. By default (``solver=None``) it is solved at its KKT point on floats,
+    certified by the KKT check (:func:`synth.commands.qp.kkt_point.kkt_point`, ``SolverInfo.name`` ``"kkt-point"``),
+    and by daqp when that point is not certified; daqp (asked for by name, or as that fallback) gets it from
+    :func:`synth.commands.qp.nominal.nominal_parts` straight; other backends get the same QP as a
     :class:`CommandQP` through :func:`solve_qp`.
     """
     v_tt, modes = _desired(state, p2, speed, tol)
-    K = len(modes)
     b, v = _units(state, speed, push)
     iv = 1.0 / v
     vtn = (v_tt[0] * iv, v_tt[1] * iv, v_tt[2] * iv)
     Wn = tuple((r[0] * b, r[1] * b, r[2] * b) for r in state.W_rows)  # B^-1 in normalized units
     fast = stacked(solver)  # a backend that takes the stacked arrays (daqp) gets them straight from the lists
-    if fast is not None:
+    got: tuple[list[float], list[Any], list[float], SolverInfo] | None = None
+    xl: list[float] | None
+    if solver is None:  # the default: the certified KKT point on floats, daqp when it is not certified
+        got = kkt_point(tuple([g.scalars for g in state.contacts]), modes, vtn, push=push * iv,
+                        force_weight=force_weight, beta=beta, W_rows=Wn)  # type: ignore[arg-type]
+    if got is not None:
+        xl, WG, targets, info = got
+    elif fast is not None:
         pa = nominal_parts(state, modes, vtn, push=push * iv, force_weight=force_weight, beta=beta,
                            W_rows=Wn)  # type: ignore[arg-type]
         P, q, C, bu, mi, _, WG, targets, scale, PCq, bl, sense = pa
@@ -208,19 +229,8 @@ def _nominal_command(state: ContactState, p2: Array, speed: float, push: float, 
         WG = [tuple(-qp.command_map[:, j]) for j in range(3, qp.n)]  # type: ignore[index]
     if xl is None:
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
-    # v_c = v_o - sum_j (B^-1 G)_j lam_j, in normalized units, then back
-    v0, v1, v2 = xl[0], xl[1], xl[2]
-    for w, lj in zip(WG, xl[3:], strict=True):
-        v0 -= w[0] * lj
-        v1 -= w[1] * lj
-        v2 -= w[2] * lj
-    v0, v1, v2 = v0 * v, v1 * v, v2 * v
-    vecs = np.array(((v0, v1, v2), v_tt, (v0 - v_tt[0], v1 - v_tt[1], v2 - v_tt[2])))
+    vecs, details = assemble(xl, WG, targets, v_tt, modes, b, v)  # v_c = v_o - sum_j (B^-1 G)_j lam_j
     v_c = vecs[0]
-    f = b * v
-    details: dict[str, Any] = {"scenarios": 1, "targets": [t * f for t in targets], "f_min": [0.0] * K,
-                               "s_min": [0.0] * K, "robust": False, "normal_force_margin": None,
-                               "lam": [[x * f for x in xl[3:]]]}
     predicted = _forward_predict(state, v_c) if predict else None
     return Command("qp", v_c, vecs[1], vecs[2], modes, predicted, info, details)
 
@@ -254,7 +264,8 @@ def _rescaled(cmd: Command, state: ContactState, v: float, b: float, predict: bo
 
 def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tuple[float, ...],
            uncertainty: Uncertainty | None, force_weight: float, force_margin: float, slide_margin: float,
-           tol: float) -> _Setup:
+           tol: float, build: bool = True) -> _Setup:
+    """Desired motion and modes, targets, scenarios and their states, margins and (``build``) the full QP."""
     K = len(state.contacts)
     v_tt, modes = _desired(state, p2, speed, tol)
     check_well_posed(state, modes)
@@ -262,7 +273,11 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
     bet = tuple(beta[:K]) if K == 2 else (1.0,) * K
     targets = force_targets(state, modes, push, bet)
     scen = vertex_scenarios(uncertainty, K)
-    states = [state] + [perturb_state(state, sc) for sc in scen[1:]]
+    states: list[ContactState | None] = [state]
+    if build:
+        states += [perturb_state(state, sc) for sc in scen[1:]]
+    else:  # built when needed (_state_at); the QP and the batched forward check read the floats
+        states += [None] * (len(scen) - 1)
     robust = len(scen) > 1
     if robust:
         nt = np.array([t for t, (_, c) in zip(targets, force_columns(modes), strict=True) if c == "n"])
@@ -270,9 +285,38 @@ def _setup(state: ContactState, p2: Array, speed: float, push: float, beta: tupl
         s_min = np.array([slide_margin * abs(vec3.dot(g.scalars.v_f, v_tt)) for g in state.contacts])
     else:
         f_min = s_min = np.zeros(K)
-    qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,
-                          s_min=s_min)
-    return _Setup(state, v_t, modes, targets, scen, states, f_min, s_min, qp)
+    qp = build_command_qp(states, modes, v_t, targets, push=push, force_weight=force_weight, f_min=f_min,  # type: ignore[arg-type]
+                          s_min=s_min) if build else None  # (with build, every state is there)
+    return _Setup(state, v_t, modes, targets, scen, states, f_min, s_min, qp, uncertainty)  # type: ignore[arg-type]
+
+
+def _state_at(su: _Setup, i: int) -> ContactState:
+    """Scenario ``i``'s contact state (built on first use)."""
+    st = su.states[i]
+    if st is None:
+        st = su.states[i] = perturb_state(su.state, su.scenarios[i])
+    return st
+
+
+def _all_states(su: _Setup) -> list[ContactState]:
+    """Every scenario's contact state."""
+    return [_state_at(su, i) for i in range(len(su.states))]
+
+
+def _floats(su: _Setup) -> Array:
+    """Every scenario's contacts as the forward model's floats, shape ``(7, K, S)``
+    (:func:`synth.forward.fast_batch.contact_floats` of :func:`synth.certify.scenarios.vertex_contacts`)."""
+    nx, ny, rx, ry, mu = vertex_contacts(su.state, su.uncertainty)
+    rho = np.array([g.rho for g in su.state.contacts], dtype=float)[:, None]
+    return contact_floats(nx, ny, rx, ry, rho, mu)
+
+
+def _reduced(su: _Setup, cs: Array, push: float, force_weight: float, solver: str | None) -> ReducedMarginQP | None:
+    """The margin QP of ``su`` in reduced variables (:mod:`synth.commands.qp.margin2`), or None; ``cs``: the
+    scenarios' contact floats (:func:`_floats`)."""
+    return reduced_margin_qp(cs.transpose(2, 1, 0), su.state.W, su.modes, su.v_t, su.targets, push=push,
+                             force_weight=force_weight, f_min=su.f_min, s_min=su.s_min, directions=_SPHERE,
+                             solver=solver)
 
 
 def _solve(su: _Setup, extra_G: Array, extra_h: Array, solver: str | None,
@@ -280,6 +324,7 @@ def _solve(su: _Setup, extra_G: Array, extra_h: Array, solver: str | None,
     """Solve the command QP (with extra rows); with ``use_margin`` first maximize the smallest normal force
     ``lam_n >= lam_ref * tau`` with the nominal motion held at ``v_t`` (phase 1), then minimize the QP's
     objective keeping ``tau >= 0.98 tau*`` (phase 2)."""
+    assert su.qp is not None
     if not use_margin:
         x, info = solve_qp(_with_rows(su.qp, extra_G, extra_h), solver)
         return x, info, None
@@ -333,11 +378,17 @@ def feasible_fraction(state: ContactState, p2: Array, uncertainty: Uncertainty, 
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         su = _setup(state, p2, speed, push, beta, uncertainty.scaled(mid, mu_nom), force_weight, force_margin,
-                    slide_margin, tol)
+                    slide_margin, tol, build=False)
         robust = len(su.scenarios) > 1
         use_margin = robust and len(state.contacts) == 2
-        extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin)
-        x, _, _ = _solve(su, extra_G, extra_h, solver, use_margin)
+        red = _reduced(su, _floats(su), push, force_weight, solver) if use_margin and _REDUCE[0] else None
+        if red is not None:
+            x, _, _ = red.solve(np.zeros((0, 3)), np.zeros(0))
+        else:
+            su.qp = build_command_qp(_all_states(su), su.modes, su.v_t, su.targets, push=push,
+                                     force_weight=force_weight, f_min=su.f_min, s_min=su.s_min)
+            extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin)
+            x, _, _ = _solve(su, extra_G, extra_h, solver, use_margin)
         if x is None:
             hi = mid
         else:
@@ -407,16 +458,29 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
         return better
     robust = not nominal
     use_margin = maximize_margin or (robust and K == 2)  # True unless one contact under uncertainty
-    su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol)
+    su = _setup(state, p2, speed, push, beta, uncertainty, force_weight, force_margin, slide_margin, tol,
+                build=False)
+    cs = _floats(su) if use_margin and K == 2 and _REDUCE[0] else None
+    red = None if cs is None else _reduced(su, cs, push, force_weight, solver)
+    if red is None:
+        su.qp = build_command_qp(_all_states(su), su.modes, su.v_t, su.targets, push=push,
+                                 force_weight=force_weight, f_min=su.f_min, s_min=su.s_min)
+    codes = tuple(_CODES.get(m, 0) for m in su.modes)
+    cut_0 = np.zeros((0, 3))
     details: dict[str, Any] = {"scenarios": len(su.scenarios), "targets": su.targets.tolist(),
                                "f_min": su.f_min.tolist(), "s_min": su.s_min.tolist(), "robust": robust}
-    extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin)
+    extra_G, extra_h = _budget_rows(state, su, push, robust, use_margin) if red is None else (cut_0, cut_0[:, 0])
+    cut_v = np.zeros((0, 3))
+    cut_h = np.zeros(0)
     check = use_margin and (check_outcome or require_unique)
     bad: list[tuple[Scenario, list[list[str]]]] = []
     x: Array | None = None
     why = ""
     for attempt in range(5):
-        x_new, info, margin = _solve(su, extra_G, extra_h, solver, use_margin)
+        if red is not None:
+            x_new, info, margin = red.solve(cut_v, cut_h)
+        else:
+            x_new, info, margin = _solve(su, extra_G, extra_h, solver, use_margin)
         if x_new is None:
             if attempt > 0:
                 why = "excluding the jammed outcome is infeasible within the push budget"
@@ -428,7 +492,14 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
         v_c = x[:3]
         bad = []
         cuts = []
-        for sc, st in zip(su.scenarios, su.states, strict=True):
+        # the scenarios where the batched fast path is sure of the desired unique outcome need no predict
+        sure = (unique_sliding(cs, su.state.damping, v_c, (codes[0], codes[-1])) if cs is not None
+                and len(codes) == 2 and _forward.DEFAULT_METHOD == "auto"
+                else np.zeros(len(su.scenarios), dtype=bool)).tolist()
+        for i, sc in enumerate(su.scenarios):
+            if sure[i]:
+                continue
+            st = _state_at(su, i)
             pred = _forward_predict(st, v_c)
             if pred.status == "unique" and tuple(pred.solutions[0].modes) == su.modes:
                 continue
@@ -443,10 +514,13 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
                     cuts.append((-(h @ st.damping), -0.01 * float(np.linalg.norm(st.damping @ su.v_t))))
         if not bad or not cuts or why:
             break
-        cut_G = np.zeros((len(cuts), extra_G.shape[1]))
-        cut_G[:, :3] = np.array([r for r, _ in cuts])
-        extra_G = np.vstack([extra_G, cut_G])
-        extra_h = np.concatenate([extra_h, [hv for _, hv in cuts]])
+        cut_v = np.vstack([cut_v, np.array([r for r, _ in cuts])])
+        cut_h = np.concatenate([cut_h, [hv for _, hv in cuts]])
+        if red is None:
+            cut_G = np.zeros((len(cuts), extra_G.shape[1]))
+            cut_G[:, :3] = np.array([r for r, _ in cuts])
+            extra_G = np.vstack([extra_G, cut_G])
+            extra_h = np.concatenate([extra_h, [hv for _, hv in cuts]])
     if x is None:
         if robust and uncertainty is not None:
             frac = feasible_fraction(state, p2, uncertainty, speed=speed, push=push, beta=beta, solver=solver,
@@ -462,7 +536,10 @@ def _synthesize_normalized(state: ContactState, p2: Array, *, speed: float, push
                 f"mu {best.mu}, normal_angle {best.normal_angle:.4g}, position {best.position:.4g}", largest)
         raise SolverError(info.name, "the command QP is infeasible for the nominal contact state")
     v_c = x[:3]
-    details["lam"] = [[float(x[c.index]) for c in su.qp.columns if c.s == s] for s in range(len(su.states))]
+    if su.qp is None:
+        details["lam"] = (red.L @ v_c).tolist()  # type: ignore[union-attr]
+    else:
+        details["lam"] = [[float(x[c.index]) for c in su.qp.columns if c.s == s] for s in range(len(su.states))]
     cmd = Command("qp", v_c, su.v_t, v_c - su.v_t, su.modes, None, info, details)
     if check:
         details["ambiguous_scenarios"] = len(bad)
