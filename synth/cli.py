@@ -341,7 +341,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             from synth.engines.sweep import side_by_side
 
             print(side_by_side(summary, args.plant))
-        print(f"  wall time {res.meta['wall_time_s']:.1f} s (start-up included)")
+        total = f", {elapsed():.1f} s with the files written" if files else ""
+        print(f"  wall time {res.meta['wall_time_s']:.1f} s to the last sample (start-up included){total}")
         _done(files)
     if stopped is not None:
         kept = f"kept {res.samples_done} of {res.samples} samples"

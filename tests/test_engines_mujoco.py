@@ -315,6 +315,7 @@ def test_the_comparison_report_has_an_engine_column_and_the_paths_picture(tmp_pa
     assert ax.get_legend() is not None and "[" in ax.get_xlabel() and "[" in ax.get_ylabel() and caption_of(fig)
 
 
+@pytest.mark.slow
 def test_the_comparison_report_without_an_engine_has_no_engine_column(tmp_path: Path) -> None:
     """`--engine none`: the report is the rigid one, with no engine cells or pictures."""
     from synth.cli import main

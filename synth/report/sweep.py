@@ -151,9 +151,12 @@ def _failed_examples(res: SweepResult, n: int = 3) -> list[tuple[str, dict[str, 
     return [(r["method"], r) for r in fails[:n]]
 
 
-def sweep_report(res: SweepResult) -> str:
+def sweep_report(res: SweepResult, pngs: dict[str, bytes] | None = None) -> str:
     """The self-contained HTML page of a sweep: success against scale, reasons, the paired table with McNemar
-    p-values, the set-scale distribution and three failed runs drawn."""
+    p-values, the set-scale distribution and three failed runs drawn.
+
+    ``pngs``: the success and set-scale plots already rendered (:func:`write_sweep` renders each figure once, for
+    its file and for the page), by file name; drawn here when absent."""
     from synth.analysis.sweep import METHODS, replay, sample_specs
     from synth.model.task import Task
     from synth.report.document import Block, Cell, Figure, Figures, Heading, Para, Table
@@ -171,7 +174,7 @@ def sweep_report(res: SweepResult) -> str:
              f"+-{u['position'] if u else 0}) and of the start error {list(res.start_error)}. Every sample draws one "
              "perturbed plant and runs every method in it, so the outcomes are paired.", "lead"),
         Heading(2, "Success against uncertainty", "success"),
-        Figures([Figure(figure_png(plot_success(res)), "success_vs_uncertainty.png",
+        Figures([Figure(_png(pngs, "success_vs_uncertainty.png", plot_success, res), "success_vs_uncertainty.png",
                         "success rate per method and scale, with Wilson 95% intervals")])]
     rows = []
     for m, d in s["methods"].items():
@@ -206,7 +209,7 @@ def sweep_report(res: SweepResult) -> str:
                         "evidence; the exact McNemar p-value is the two-sided binomial test of their split at 1/2.",
                         "note")]
     blocks += [Heading(2, "How much of the set the robust commands covered", "set-scale"),
-               Figures([Figure(figure_png(plot_set_scales(res)), "set_scale.png",
+               Figures([Figure(_png(pngs, "set_scale.png", plot_set_scales, res), "set_scale.png",
                                "control steps per fraction of the uncertainty set their robust command was "
                                "synthesized for (1: the whole set; 0: the nominal QP)")])]
     examples = _failed_examples(res)
@@ -233,6 +236,13 @@ def sweep_report(res: SweepResult) -> str:
     return render_html(blocks, title=title)
 
 
+def _png(pngs: dict[str, bytes] | None, name: str, plot: Any, res: SweepResult) -> bytes:
+    """The PNG of plot ``name``: from ``pngs`` when rendered already, else drawn by ``plot(res)``."""
+    from synth.report.plot import figure_png
+
+    return pngs[name] if pngs and name in pngs else figure_png(plot(res))
+
+
 def write_sweep(res: SweepResult, out: str | Path | OutputDir) -> dict[str, str]:
     """Write a sweep's ``samples.csv``, ``summary.json``, ``success_vs_uncertainty.png``, ``margins.png``,
     ``set_scale.png`` and the self-contained ``report.html`` into directory ``out`` (each atomically); returns their
@@ -247,14 +257,15 @@ def write_sweep(res: SweepResult, out: str | Path | OutputDir) -> dict[str, str]
     files = {k: str(d.root / v) for k, v in names.items()}
     if RECORDS in d.files:
         files = {"records": str(d.root / RECORDS), **files}
+    from synth.report.plot import figure_png
+
     d.write_text(names["csv"], res.csv_text())
-    with d.atomic(names["success_plot"]) as tmp:
-        plot_success(res, tmp)
-    with d.atomic(names["margins_plot"]) as tmp:
-        plot_margins(res, tmp)
-    with d.atomic(names["set_scale_plot"]) as tmp:
-        plot_set_scales(res, tmp)
-    d.write_text(names["report"], sweep_report(res))
+    pngs = {names[k]: figure_png(plot(res)) for k, plot in (("success_plot", plot_success),
+                                                            ("margins_plot", plot_margins),
+                                                            ("set_scale_plot", plot_set_scales))}
+    for name, png in pngs.items():
+        d.write_bytes(name, png)
+    d.write_text(names["report"], sweep_report(res, pngs))
     s = res.summary()
     s["files"] = files
     d.write_text(names["summary"], json.dumps(s, indent=2, default=float) + "\n")

@@ -23,12 +23,20 @@ BOX = ROOT / "problems" / "box-on-table.toml"
 CHAMFER = ROOT / "problems" / "peg-at-chamfer.toml"
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT back to its default, as a terminal starts a program. A test runner started
+    in the background of a non-interactive shell inherits SIGINT ignored (POSIX), and an ignored SIGINT stays
+    ignored across exec, so without this the run under test would never see the Ctrl-C the test sends."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 class Run:
     """A `python -m synth ...` in a new session (its own process group), its output collected by threads."""
 
     def __init__(self, args: list[str], cwd: Path, env: dict[str, str] | None = None) -> None:
         self.p = subprocess.Popen([sys.executable, "-m", "synth", *args], cwd=cwd, stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, start_new_session=True, env={**os.environ, **(env or {})})
+                                  stderr=subprocess.PIPE, start_new_session=True, env={**os.environ, **(env or {})},
+                                  preexec_fn=_default_sigint)
         self.out = bytearray()
         self.err = bytearray()
         self.readers = [threading.Thread(target=self._read, args=(s, b), daemon=True)
@@ -267,7 +275,7 @@ def test_an_unreachable_scheduler_fails_quickly_naming_its_address(tmp_path):
 CLUSTER = """
 import time
 from distributed import LocalCluster
-cl = LocalCluster(n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None, scheduler_port=0,
+cl = LocalCluster(n_workers=1, processes=False, threads_per_worker=1, dashboard_address=":0", scheduler_port=0,
                   protocol="tcp://", host="127.0.0.1")
 print(cl.scheduler_address, flush=True)
 while True:

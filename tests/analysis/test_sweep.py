@@ -316,7 +316,7 @@ def test_a_dask_worker_killed_mid_run_gives_the_local_results(tmp_path):
     ref = sweep(src, 60, workers=1, **kw)
     rec = tmp_path / "samples.jsonl"
     killed: list[int] = []
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0",
                                   host="127.0.0.1") as cl, distributed.Client(cl) as client:
         pids = list(client.run(os.getpid).values())
 

@@ -173,6 +173,7 @@ def test_the_report_files_are_written(built):
         assert tree.find_all("h2", id=p.slug), p.slug
 
 
+@pytest.mark.slow
 def test_the_html_has_no_external_references(built):
     """No http(s) URL anywhere, every src/href is a data URI or an in-page anchor, no external
     style sheets, scripts, fonts or imports."""
@@ -192,6 +193,7 @@ def test_the_html_has_no_external_references(built):
     assert tree.find_all("style"), "the CSS is inline"
 
 
+@pytest.mark.slow
 def test_every_image_is_an_embedded_valid_png(built):
     """Every <img> is a base64 PNG data URI that decodes to a valid, non-empty picture (or inline SVG)."""
     imgs = built["tree"].find_all("img")
@@ -208,6 +210,7 @@ def test_every_image_is_an_embedded_valid_png(built):
             assert hi - lo > 50, "not a blank picture"
 
 
+@pytest.mark.slow
 def test_the_summary_lists_every_problem_in_order(built):
     """One summary row per input file, in input order, linking to its section."""
     (table,) = built["tree"].find_all("table", id="summary")
@@ -221,6 +224,7 @@ def test_the_summary_lists_every_problem_in_order(built):
         assert a.attrs["href"] == f"#{p.slug}" and a.text == p.name
 
 
+@pytest.mark.slow
 def test_the_numbers_agree_with_the_library(built):
     """The QP - closed form difference, the paper-literal difference, the forward status, the margins
     and the closed-loop final error shown for peg-at-chamfer are the library's."""
@@ -256,6 +260,7 @@ def test_the_numbers_agree_with_the_library(built):
         assert f"{x:+.4g}".replace("-", "\u2212") in sec
 
 
+@pytest.mark.slow
 def test_the_markdown_twin_references_existing_pictures(built):
     """report.md has the summary (every problem) and one existing, valid PNG per picture of the HTML."""
     md, out = built["md"], built["out"]
@@ -274,6 +279,7 @@ def test_the_markdown_twin_references_existing_pictures(built):
     assert "http://" not in md and "https://" not in md
 
 
+@pytest.mark.slow
 def test_problems_with_errors_are_shown_as_errors(built):
     """A file that does not load is an error row and section; ill-posed and infeasible commands are
     shown in their problem's row and section, next to what did work."""

@@ -3,6 +3,7 @@ failed runs drawn, all from the sweep's own numbers."""
 
 from __future__ import annotations
 
+import base64
 import html
 import re
 from pathlib import Path
@@ -90,3 +91,14 @@ def test_a_sweep_with_engine_rows_writes_its_report_drawing_only_rigid_runs(writ
     assert ex and all("@" not in m for m, _ in ex)
     page = Path(write_sweep(both, tmp_path)["report"]).read_text()
     assert "Paired: closed-form against closed-form@mujoco" in page
+
+
+@pytest.mark.slow
+def test_the_page_embeds_exactly_the_pictures_written_beside_it(written):
+    """The success and set-scale pictures in report.html are byte for byte the PNG files of the sweep (each figure is
+    rendered once, for its file and the page)."""
+    _, files, page = written
+    embedded = [base64.b64decode(b) for b in re.findall(r'src="data:image/png;base64,([^"]+)"', page)]
+    for key in ("success_plot", "set_scale_plot"):
+        png = Path(files[key]).read_bytes()
+        assert png.startswith(b"\x89PNG") and png in embedded
