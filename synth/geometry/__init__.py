@@ -5,5 +5,6 @@
 - :mod:`.desired`: the desired motion toward the goal and the modes it asks (Props. 5 and 7);
 - :mod:`.state`: :class:`ContactState`, what the forward model and the commands need;
 - :mod:`.detect`: which basic contacts hold at a configuration; :mod:`.symbolic`: CasADi gaps and curvatures;
-- :mod:`.vec3`: plain-float 3-vector arithmetic for the control-rate paths.
+- :mod:`.vec3`: plain-float 3-vector arithmetic for the control-rate paths; :mod:`.cone`: the distance from a point
+  to a finitely generated cone (the wedging test).
 """

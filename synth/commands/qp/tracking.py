@@ -40,6 +40,7 @@ from synth.forward import predict as _forward_predict
 from synth.forward.fast_batch import contact_floats, unique_sliding
 from synth.forward.results import SLIDE_NEG, SLIDE_POS
 from synth.geometry import vec3
+from synth.geometry.cone import cone_distance
 from synth.geometry.desired import SLIDING_SENSE, desired_modes, desired_velocity_floats
 from synth.geometry.state import ContactState
 from synth.model.problem import Uncertainty
@@ -128,12 +129,9 @@ def _jam_inevitable(st: ContactState, v_t: Array) -> bool:
     ``K`` too, so is ``-B v_c``, and the jammed solution ``v_o = 0`` exists beside the sliding one
     whatever the forces: the wedging condition.
     """
-    from scipy.optimize import nnls
-
     gens = np.array([g.n_prime + s * g.mu * g.v_f for g in st.contacts for s in (1.0, -1.0)]).T
     target = -(st.damping @ v_t)
-    _, res = nnls(gens, target)
-    return bool(res <= 1e-9 * float(np.linalg.norm(target)))
+    return cone_distance(gens, target) <= 1e-9 * float(np.linalg.norm(target))
 
 
 def _is_jam(sol: Any) -> bool:
