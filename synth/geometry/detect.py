@@ -3,17 +3,15 @@
 A vertex-edge pair is a basic contact when the vertex lies on the edge's line within ``tol``
 (``|gap| <= tol``), its projection lies inside the edge segment, and the edges adjacent to the
 vertex do not enter the other object (the pair is inside the C-face's domain, Def. 3).
-All vertex-edge gaps are computed at once (arrays ``(vertices, edges)``); only the candidates
-are checked further.
+The gap and segment position of every vertex-edge pair are computed on plain floats (the vertices outside the
+edges' polygon's grown bounding box skipped); only the candidates are checked further.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
-import numpy as np
-
-from synth._types import Array
 from synth.checks import check_instance, check_number, show
 from synth.errors import InputError
 from synth.model.kinds import KINDS
@@ -21,14 +19,43 @@ from synth.model.polygon import Placement, Polygon, place
 from synth.model.problem import ContactSpec, Pose, check_pose
 
 
-def _candidates(pts: Array, poly: Polygon, tol: float) -> list[tuple[int, int]]:
+def _segment_rows(poly: Polygon, tol: float) -> tuple[list[tuple[float, ...]], tuple[float, float, float, float]]:
+    """Per edge ``(n_x, n_y, c_gap, ds_x, ds_y, c_s, 1/2 + tol/L)`` as floats (the columns of
+    :attr:`Polygon.segment_map` and :meth:`Polygon.segment_bounds`) and the polygon's bounding box grown by ``2 tol``
+    and a rounding margin (no point outside it is within ``tol`` of an edge segment); kept per polygon and ``tol``."""
+    cache: dict[float, Any] = poly.__dict__.setdefault("_segment_rows", {})
+    got: Any = cache.get(tol)
+    if got is None:
+        M, c, _ = poly.segment_map
+        b = poly.segment_bounds(tol).tolist()
+        E = M.shape[1] // 2
+        Ml, cl = M.tolist(), c.tolist()
+        rows = [(Ml[0][j], Ml[1][j], cl[j], Ml[0][E + j], Ml[1][E + j], cl[E + j], b[E + j]) for j in range(E)]
+        v = poly.vertices
+        x0, y0 = float(v[:, 0].min()), float(v[:, 1].min())
+        x1, y1 = float(v[:, 0].max()), float(v[:, 1].max())
+        m = 2.0 * tol + 1e-9 * (1.0 + max(x1 - x0, y1 - y0, abs(x0), abs(x1), abs(y0), abs(y1)))
+        got = cache[tol] = (rows, (x0 - m, x1 + m, y0 - m, y1 + m))
+    return got
+
+
+def _candidates(pts: list[list[float]], poly: Polygon, tol: float) -> list[tuple[int, int]]:
     """Pairs (point, edge) with the point on the edge's segment within ``tol`` (``poly``'s
-    :attr:`Polygon.segment_map`, in the frame of ``pts``): ``|gap| <= tol`` and ``-tol/L <= s <= 1 + tol/L``."""
-    M, c, inv_len = poly.segment_map
-    E = inv_len.shape[0]
-    inside = np.abs(pts @ M - c) <= poly.segment_bounds(tol)
-    ok = inside[:, :E] & inside[:, E:]
-    return [(int(i), int(j)) for i, j in zip(*np.nonzero(ok), strict=True)]
+    :attr:`Polygon.segment_map`, in the frame of ``pts``): ``|gap| <= tol`` and ``|s - 1/2| <= 1/2 + tol/L``, in
+    the order (point, then edge). Plain floats: for the few vertices of a control loop several times faster than
+    the vectorized test (numpy's per-call overhead); points outside the grown bounding box are skipped."""
+    rows, (x0, x1, y0, y1) = _segment_rows(poly, tol)
+    out = []
+    for i, (px, py) in enumerate(pts):
+        if px < x0 or px > x1 or py < y0 or py > y1:
+            continue
+        for j, (nx, ny, cg, sx, sy, cs, bs) in enumerate(rows):
+            g = px * nx + py * ny - cg
+            if -tol <= g <= tol:
+                u = px * sx + py * sy - cs
+                if -bs <= u <= bs:
+                    out.append((i, j))
+    return out
 
 
 def _adjacent_ok(n: tuple[float, float], pts: list[list[float]], v: int, tol: float) -> bool:
@@ -77,9 +104,8 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
         of_kind: list[ContactSpec] = []
         for f, poly in enumerate(fixed):
             pts, edges = kind.detection_sets(pl, mobile, poly, f)
-            listed: list[list[float]] | None = None
-            for v, e in _candidates(pts, edges, tol):
-                listed = pts.tolist() if listed is None else listed
+            listed: list[list[float]] = pts.tolist()
+            for v, e in _candidates(listed, edges, tol):
                 # the edges at the vertex must not enter the polygon of the edge (both in one frame)
                 if _adjacent_ok(edges.normals[e], listed, v, tol):
                     mi, fi = kind.indices(v, e)

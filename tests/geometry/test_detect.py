@@ -97,3 +97,39 @@ def test_a_shared_placement_gives_the_same_contacts_and_depth(sc, dx, dy, dphi):
         expected = max(0.0, max(depths))
         assert penetration_depth(p, pose, pl) == pytest.approx(expected, abs=1e-12)
         assert penetration_depth(p, pose) == pytest.approx(expected, abs=1e-12)
+
+
+@settings(**SETTINGS)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([1e-9, 1e-6, 1e-3]), st.sampled_from([1e-6, 1.0, 1e6]))
+def test_candidates_are_the_points_within_tol_of_an_edge_segment(seed, tol, scale):
+    """``_candidates`` against the segment test from first principles (the point's offset from the edge's line
+    and its position along the edge), on points placed just inside and just outside each bound: at 0.5 and 1.5
+    ``tol`` off the line, and at 0.5 and 1.5 ``tol`` beyond either end, and far away."""
+    from synth.geometry.detect import _candidates
+
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0.0, 2.0 * math.pi, 5))
+    poly = Polygon(scale * np.column_stack((np.cos(ang), np.sin(ang))) * rng.uniform(0.5, 2.0))
+    t = tol * scale
+    pts = []
+    for a, b in zip(poly.vertices, np.roll(poly.vertices, -1, axis=0), strict=True):
+        d = b - a
+        L = float(np.hypot(*d))
+        u, n = d / L, np.array([d[1], -d[0]]) / L
+        for s, off in ((rng.uniform(0.1, 0.9) * L, 0.5 * t), (rng.uniform(0.1, 0.9) * L, -1.5 * t),
+                       (-0.5 * t, 0.0), (L + 1.5 * t, 0.0), (L + 0.5 * t, 0.3 * t), (0.5 * L, 3.0 * scale)):
+            pts.append(a + s * u + off * n)
+    pts_l = np.array(pts).tolist()
+
+    def near(p, k):
+        a, b = poly.vertices[k], poly.vertices[(k + 1) % poly.n]
+        d = b - a
+        L = float(np.hypot(*d))
+        gap = float(np.dot(p - a, np.array([d[1], -d[0]]) / L))
+        s = float(np.dot(p - a, d / L))
+        return abs(gap) <= t and -t <= s <= L + t
+
+    expected = [(i, k) for i, p in enumerate(np.array(pts)) for k in range(poly.n) if near(p, k)]
+    # the construction puts points on both sides of each bound (decided far from round-off)
+    assert _candidates(pts_l, poly, t) == expected
+    assert 0 < len(expected) < len(pts)
