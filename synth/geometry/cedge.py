@@ -15,7 +15,6 @@ import numpy as np
 from synth._types import Array, Vec3
 from synth.checks import check_instance, check_number, check_vector
 from synth.errors import IllPosedError
-from synth.geometry import vec3
 from synth.geometry.contact import ContactGeometry, face_line
 from synth.model.problem import ContactSpec, Problem, check_problem, check_spec
 
@@ -91,16 +90,21 @@ def c_edge_tangent(gi: ContactGeometry, gj: ContactGeometry, toward: Array, *,
 
 
 def c_edge_direction(a: Vec3, b: Vec3, toward: Vec3, *, rel_tol: float = 1e-9) -> Vec3:
-    """:func:`c_edge_tangent` on plain-float normals ``a = n'_i``, ``b = n'_j`` (the hot path)."""
-    t = vec3.cross(a, b)
-    nt = vec3.norm(t)
-    if nt <= rel_tol * vec3.norm(a) * vec3.norm(b):
+    """:func:`c_edge_tangent` on plain-float normals ``a = n'_i``, ``b = n'_j`` (the hot path: the arithmetic of
+    :mod:`synth.geometry.vec3`'s ``cross``, ``norm``, ``dot`` and ``scale``, written out)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    t0, t1, t2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    nt = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if nt <= rel_tol * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * math.sqrt(b0 * b0 + b1 * b1 + b2 * b2):
         raise IllPosedError(
             f"degenerate C-edge: the C-face normals n'_i = {[round(x, 6) for x in a]} and "
             f"n'_j = {[round(x, 6) for x in b]} are parallel, so the two contacts do not define a curve")
-    d = vec3.dot(t, toward) / nt
-    if abs(d) <= rel_tol * max(1.0, vec3.norm(toward)):
+    w0, w1, w2 = toward
+    d = (t0 * w0 + t1 * w1 + t2 * w2) / nt
+    if abs(d) <= rel_tol * max(1.0, math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)):
         raise IllPosedError(
             "the goal direction p2 - p1 is orthogonal to the C-edge tangent: no sense of motion "
             "along the C-edge moves toward the goal")
-    return vec3.scale((1.0 if d > 0 else -1.0) / nt, t)
+    s = (1.0 if d > 0 else -1.0) / nt
+    return (s * t0, s * t1, s * t2)
