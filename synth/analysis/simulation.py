@@ -227,8 +227,8 @@ def penetration_depth(problem: Problem, pose: Pose, placement: Placement | None 
     pl = place(mob, problem.fixed, pose.x, pose.y, pose.phi) if placement is None else placement
     # fixed vertices are tested in the mobile polygon's own frame, where its edges are cached (plain floats:
     # synth.analysis.depth, the numbers of synth.model.overlap.deepest_inside)
-    worst = deepest_inside_floats(mob, pl.fixed_stacked.tolist())
-    world = pl.world.tolist()
+    worst = deepest_inside_floats(mob, pl.fixed_stacked)
+    world = pl.world
     for f in problem.fixed:
         worst = max(worst, deepest_inside_floats(f, world))
     return worst

@@ -103,8 +103,7 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     for kind in KINDS.values():  # type B first, then A; each sorted by fixed polygon and feature
         of_kind: list[ContactSpec] = []
         for f, poly in enumerate(fixed):
-            pts, edges = kind.detection_sets(pl, mobile, poly, f)
-            listed: list[list[float]] = pts.tolist()
+            listed, edges = kind.detection_sets(pl, mobile, poly, f)
             for v, e in _candidates(listed, edges, tol):
                 # the edges at the vertex must not enter the polygon of the edge (both in one frame)
                 if _adjacent_ok(edges.normals[e], listed, v, tol):

@@ -258,26 +258,33 @@ def _calipers_max_d2(h: list[list[float]]) -> float:
 
 
 class Placement(NamedTuple):
-    """The mobile polygon at a pose: its vertices in {W}, shape ``(n, 2)``, and every fixed polygon's
-    vertices in the mobile frame {T}, stacked (shape ``(sum n_f, 2)``) and per polygon (views)."""
+    """The mobile polygon at a pose: its vertices in {W} (``n`` pairs ``[x, y]``), and every fixed polygon's
+    vertices in the mobile frame {T}, stacked (``sum n_f`` pairs) and per polygon; plain floats, for the per-step
+    tests of the simulator (contact detection, penetration)."""
 
-    world: Array
-    fixed_stacked: Array
-    fixed: tuple[Array, ...]
+    world: list[list[float]]
+    fixed_stacked: list[list[float]]
+    fixed: tuple[list[list[float]], ...]
 
 
 def place(mobile: Polygon, fixed: tuple[Polygon, ...], x: float, y: float, phi: float) -> Placement:
     """:class:`Placement` of ``mobile`` among ``fixed`` at pose ``(x, y, phi)`` (shared by contact detection
-    and the penetration test at the same pose)."""
-    if len(fixed) == 1:
-        stacked = to_frame(fixed[0].vertices, x, y, phi)
-    else:
-        stacked = to_frame(np.vstack([f.vertices for f in fixed]), x, y, phi) if fixed else np.zeros((0, 2))
-    parts, a = [], 0
-    for f in fixed:
-        parts.append(stacked[a:a + f.n])
-        a += f.n
-    return Placement(mobile.transformed(x, y, phi), stacked, tuple(parts))
+    and the penetration test at the same pose): ``t + R(phi) v`` and ``R(phi)^T (p - t)``, the numbers of
+    :meth:`Polygon.transformed` and :func:`to_frame` to round-off, on plain floats (for the few vertices of a
+    control loop about 10 % of a sweep's time less than the array products, whose cost is numpy's per-call
+    overhead)."""
+    try:
+        ok = math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)
+    except TypeError:
+        ok = False
+    if not ok:
+        for name, value in (("x", x), ("y", y), ("phi", phi)):
+            check_number(value, name)
+    c, s = math.cos(phi), math.sin(phi)
+    world = [[vx * c - vy * s + x, vx * s + vy * c + y] for vx, vy in mobile.points]
+    parts = tuple([[(px - x) * c + (py - y) * s, (py - y) * c - (px - x) * s] for px, py in f.points] for f in fixed)
+    stacked = parts[0] if len(parts) == 1 else [p for part in parts for p in part]
+    return Placement(world, stacked, parts)
 
 
 def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:

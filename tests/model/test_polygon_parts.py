@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from synth import Polygon
+from synth.errors import InputError
 from synth.model.polygon import _calipers_max_d2, convex_hull, place, to_frame
 from tests.strategies import outward, rot
 
@@ -126,11 +127,34 @@ def test_placing_three_fixed_polygons_gives_each_its_own_vertices_in_the_mobile_
     assert pl.fixed_stacked == pytest.approx(np.vstack([to_frame(f.vertices, x, y, phi) for f in fixed]))
 
 
-def test_placing_among_no_fixed_polygons_gives_empty_arrays():
-    """With no fixed polygon the stacked array has shape (0, 2) and there are no views."""
+def test_placing_among_no_fixed_polygons_gives_no_points():
+    """With no fixed polygon the stacked list is empty and there are no views."""
     mob = Polygon(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]))
     pl = place(mob, (), 1.0, 2.0, 0.5)
-    assert pl.fixed_stacked.shape == (0, 2) and pl.fixed == ()
+    assert pl.fixed_stacked == [] and pl.fixed == () and len(pl.world) == 3
+
+
+def test_placement_is_the_array_transforms_to_round_off():
+    """place() on plain floats gives the numbers of Polygon.transformed and to_frame to the last bits (numpy's
+    matrix product may fuse a multiply and an add), at random poses of random polygons."""
+    rng = np.random.default_rng(5)
+    mob = Polygon(rng.normal(size=(6, 2)) * 3.0)
+    fixed = (Polygon(rng.normal(size=(5, 2)) * 7.0), Polygon(rng.normal(size=(4, 2))))
+    for x, y, phi in rng.normal(size=(50, 3)) * [2.0, 2.0, 3.0]:
+        pl = place(mob, fixed, float(x), float(y), float(phi))
+        close = {"rel": 4e-16, "abs": 4e-16 * 30.0}  # |coordinates| <= ~30 here
+        assert np.array(pl.world) == pytest.approx(mob.transformed(x, y, phi), **close)
+        assert np.array(pl.fixed_stacked) == pytest.approx(to_frame(np.vstack([f.vertices for f in fixed]), x, y,
+                                                                    phi), **close)
+        for part, f in zip(pl.fixed, fixed, strict=True):
+            assert np.array(part) == pytest.approx(to_frame(f.vertices, x, y, phi), **close)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, "1"])
+def test_placing_at_a_non_finite_pose_is_refused(bad):
+    mob = Polygon(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]))
+    with pytest.raises(InputError, match="phi"):
+        place(mob, (), 0.0, 0.0, bad)
 
 
 def test_a_polygons_vertices_and_edges_are_read_only_floats():

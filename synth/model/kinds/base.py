@@ -84,9 +84,10 @@ class ContactKind(ABC):
         vertex do not enter the other object (the C-face's domain, Def. 3) [rad]."""
 
     @abstractmethod
-    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon, f: int) -> tuple[Array, Polygon]:
-        """For contact detection against fixed polygon ``fixed`` (number ``f``): the candidate vertices (array
-        ``(m, 2)``) and the polygon whose edges they are tested against, in one frame (gaps and segment positions
+    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon,
+                       f: int) -> tuple[list[list[float]], Polygon]:
+        """For contact detection against fixed polygon ``fixed`` (number ``f``): the candidate vertices (``m``
+        pairs ``[x, y]``) and the polygon whose edges they are tested against, in one frame (gaps and segment positions
         do not change under a rigid motion, so each kind uses the frame where the edges' data is cached)."""
 
     @abstractmethod

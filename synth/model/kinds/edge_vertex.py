@@ -76,7 +76,8 @@ class EdgeVertex(ContactKind):
             out.append(math.atan2(d[1], d[0]) - math.atan2(n_T[1], n_T[0]))
         return out
 
-    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon, f: int) -> tuple[Array, Polygon]:
+    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon,
+                       f: int) -> tuple[list[list[float]], Polygon]:
         return placement.fixed[f], mobile  # the fixed vertices in {T} against the mobile edges
 
     def indices(self, vertex: int, edge: int) -> tuple[int, int]:

@@ -71,7 +71,8 @@ class VertexEdge(ContactKind):
             out.append(psi - math.atan2(d[1], d[0]))
         return out
 
-    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon, f: int) -> tuple[Array, Polygon]:
+    def detection_sets(self, placement: Placement, mobile: Polygon, fixed: Polygon,
+                       f: int) -> tuple[list[list[float]], Polygon]:
         return placement.world, fixed  # the mobile vertices in {W} against the fixed edges
 
     def indices(self, vertex: int, edge: int) -> tuple[int, int]:
