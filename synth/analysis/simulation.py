@@ -391,10 +391,9 @@ def simulate(problem: Problem, method: str = "qp", *, v_c: Array | None = None, 
             active = tuple(found)
             state = ContactState.with_inverse(tuple(contact_geometry(world, c, pose) for c in active),
                                               problem.damping, pose, problem.rho, W_damp)
-            if ctl is None or (world is model and active == problem.contacts):
-                dstate = state  # the model's desired contacts are the plant's active ones
-            else:
-                dstate = ctl.state(pose)
+            # the model's desired contacts are the plant's active ones: the command sees the plant's state (and its
+            # forward check is the prediction); else the controller builds its contacts at the measured pose
+            sees_plant = ctl is None or (world is model and active == problem.contacts)
             pred = None
             step_scale = None
             try:
@@ -405,8 +404,9 @@ def simulate(problem: Problem, method: str = "qp", *, v_c: Array | None = None, 
                     u = np.asarray(v_c, dtype=float)
                     dmodes: tuple[str, ...] = ()
                 else:
-                    # the command's own forward check is the prediction when it saw the plant's state
-                    c = ctl.command_at(dstate, predict=dstate is state)
+                    # Controller.command: the same command, bit for bit, as command_at(ctl.state(pose)), on the
+                    # plain-float path where the method has one
+                    c = ctl.command_at(state, predict=True) if sees_plant else ctl.command(pose, predict=False)
                     u, dmodes = c.v_c, c.desired_modes
                     pred = c.predicted
                     step_scale = c.details.get("set_scale")
