@@ -48,7 +48,7 @@ def cone_distance(G: Array, t: Array) -> float:
     if not (np.all(np.isfinite(G)) and np.all(np.isfinite(t))):
         raise InputError("cone_distance needs finite generators and target")
     best = float(np.linalg.norm(t))
-    a = np.max(np.abs(G), axis=0) if G.shape[1] else np.zeros(0)
+    a = np.max(np.abs(G), axis=0)  # shape (m,), empty for no generators
     G = G[:, a > 0.0] / a[a > 0.0]  # the same cone from unit generators (scaled twice: no underflow of |g|^2)
     G = G / np.linalg.norm(G, axis=0)
     m = G.shape[1]

@@ -74,6 +74,14 @@ def test_distance_scales_with_target_and_generators(scale: float) -> None:
     assert cone_distance(scale * G, t) == pytest.approx(d, rel=1e-12)
 
 
+@pytest.mark.parametrize("scale", [1e-300, 1e-200, 1e200, 1e300])
+def test_generators_of_any_magnitude_span_the_same_cone(scale: float) -> None:
+    """Generators scaled by 1e-300 .. 1e300 (their squares under- or overflow): the same distances."""
+    G = np.array([[0.3, -0.3, 0.2, -0.2], [0.1, 0.1, -0.4, -0.4], [1.0, 1.0, 1.0, 1.0]])
+    for t in (np.array([2.0, 0.5, 0.3]), np.array([0.05, -0.02, -2.0]), np.array([0.1, 0.0, 1.0])):
+        assert cone_distance(scale * G, t) == pytest.approx(cone_distance(G, t), rel=1e-12, abs=1e-15)
+
+
 @pytest.mark.parametrize(("G", "t", "what"), [
     (np.zeros((2, 3)), np.zeros(3), "shape"),
     (np.zeros((3, 2)), np.zeros(2), "shape"),
