@@ -57,6 +57,9 @@ class ForwardModel:
         definite, or non-finite contact data.
     """
 
+    #: The statically indeterminate assignments whose force families :meth:`_prepared_family` prepares on demand.
+    _lazy_fam: frozenset[int] = frozenset()
+
     def __init__(self, state: ContactState, *, tol: float = 1e-9) -> None:
         self.tol = tol = _check_tol(tol)
         K = len(state.contacts)
@@ -123,12 +126,18 @@ class ForwardModel:
         except np.linalg.LinAlgError:
             pass
         self.null: dict[int, Array] = {}
-        for i in np.flatnonzero(~ok).tolist():
-            U, S, Vt = np.linalg.svd(M[i])
-            r = int(np.sum(S > tol * w))
-            Pinv[i] = Vt[:r].T @ (U[:, :r].T / S[:r, None])
-            if r < D:
-                self.null[i] = Vt[r:].T
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            # one batched SVD (LAPACK's routine on each matrix in turn: the same factors as one call per matrix)
+            Us, Ss, Vts = np.linalg.svd(M[bad])
+            ranks = (Ss > tol * w).sum(axis=1)
+            for r in np.unique(ranks).tolist():  # the pseudo-inverses of the same rank in one batch
+                g = np.flatnonzero(ranks == r)
+                Vg, Ug = Vts[g], Us[g]
+                Pinv[bad[g]] = Vg[:, :r].transpose(0, 2, 1) @ (Ug[:, :, :r].transpose(0, 2, 1) / Ss[g, :r, None])
+            for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
+                if r < D:
+                    self.null[i] = Vt[r:].T
         Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
         VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
         # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
@@ -142,10 +151,12 @@ class ForwardModel:
         self.Q, self.VEL, self.P = Q, VEL, P
         singular = np.zeros(nm, dtype=bool)
         vunique = np.ones(nm, dtype=bool)
-        for j, Nn in self.null.items():
-            singular[j] = True
-            vn = VEL[j] @ Nn
-            vunique[j] = float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
+        sing = list(self.null)
+        if sing:
+            singular[sing] = True
+            vmax = np.maximum(1.0, np.abs(VEL[sing]).max(axis=(1, 2)))
+            vnull = np.array([float(np.abs(VEL[j] @ Nn).max()) for j, Nn in self.null.items()])
+            vunique[sing] = vnull <= GROUP_FACTOR * tol * vmax
         self.regular = (~singular).tolist()
         vfam = singular & ~vunique
         self.vfam = vfam.tolist()
@@ -179,26 +190,10 @@ class ForwardModel:
         self.thr = -tol * np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
         self.Big = Big
         self.phys = np.concatenate([np.ones(3), np.full(2 * K + 3, beta), np.ones(2 * K)])
-        # Statically indeterminate assignments (unique velocity): the force family's constraints.
+        # Statically indeterminate assignments (unique velocity): their force families' constraints, prepared when
+        # first needed (:meth:`_prepared_family`).
         self.fam: dict[int, tuple[Array, Array, Array]] = {}
-        for j, Nn in self.null.items():
-            if not vunique[j]:
-                continue
-            crow: list[Array] = []
-            for k, ck in enumerate(self._codes[j]):
-                if ck == SEP:
-                    continue
-                e = np.zeros(2 * K)
-                e[k] = 1.0
-                crow.append(e)
-                if ck == STICK:
-                    for sg in (-1.0, 1.0):
-                        e = np.zeros(2 * K)
-                        e[k], e[K + k] = mu[k], sg
-                        crow.append(e)
-            Cl = np.array(crow).reshape(len(crow), 2 * K)
-            Ld = P[j] @ Nn
-            self.fam[j] = (Cl, Ld, Cl @ Ld)
+        self._lazy_fam = frozenset(j for j in self.null if vunique[j])
 
     # ---------------------------------------------------------------------------------------
 
@@ -344,9 +339,10 @@ class ForwardModel:
                 return self._solution_row(y, s, v)
         regular = [m for m in members if m[2] >= 0 and self.regular[m[2]]]
         for Vl, y, i, _, cls in members:
-            if i >= 0 and y is not None and i in self.fam and cls == self._codes[i]:
+            pf = self._prepared_family(i) if i >= 0 and y is not None and cls == self._codes[i] else None
+            if pf is not None:
                 # The implied modes are this assignment's: its prepared family is F(V).
-                Cl, Ld, CLd = self.fam[i]
+                Cl, Ld, CLd = pf
                 lam0 = y[3:3 + 2 * K]
                 ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
                 if ff is not None:
@@ -361,6 +357,21 @@ class ForwardModel:
         if regular and regular[0][1] is not None:  # valid by its own tests (tolerance corner)
             return self._solution_row(regular[0][1], s, v)
         return None
+
+    def _prepared_family(self, j: int) -> tuple[Array, Array, Array] | None:
+        """The force family of the statically indeterminate assignment ``j`` (``None`` for any other), as
+        ``(Cl, Ld, Cl Ld)``: ``lam = lam0 + Ld y`` (``Ld = P_j N_j``, ``N_j`` the null space of its system) subject to
+        ``Cl lam >= 0``, the cone rows of its touching contacts (``lam_n_k >= 0``, and ``mu_k lam_n_k -+ lam_t_k >= 0``
+        when sticking), in contact order."""
+        f = self.fam.get(j)
+        if f is None and j in self._lazy_fam:
+            K, mu = self.K, self.mu
+            rows = [r for k, ck in enumerate(self._codes[j]) if ck != SEP
+                    for r in ((3 * k, 3 * k + 1, 3 * k + 2) if ck == STICK else (3 * k,))]
+            Cl = _cone_rows(K, mu)[rows]
+            Ld = self.P[j] @ self.null[j]
+            self.fam[j] = f = (Cl, Ld, Cl @ Ld)
+        return f
 
     def _family_forces(self, c0: Array, Cn: Array, lam0: Array,
                        Ld: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
@@ -550,6 +561,18 @@ class ForwardModel:
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
 
 
+
+
+def _cone_rows(K: int, mu: Array) -> Array:
+    """The friction-cone rows of every contact on ``lam = (lam_n, lam_t)`` (2K,): rows ``3k, 3k + 1, 3k + 2`` are
+    ``lam_n_k``, ``mu_k lam_n_k - lam_t_k`` and ``mu_k lam_n_k + lam_t_k`` (each ``>= 0`` in the cone)."""
+    C = np.zeros((3 * K, 2 * K))
+    kk = np.arange(K)
+    C[3 * kk, kk] = 1.0
+    C[3 * kk + 1, kk] = C[3 * kk + 2, kk] = mu
+    C[3 * kk + 1, K + kk] = -1.0
+    C[3 * kk + 2, K + kk] = 1.0
+    return C
 
 
 _last: list[Any] = [None, None, None, None]  # weakref(state), tol, damping bytes, model
