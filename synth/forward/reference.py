@@ -339,15 +339,15 @@ class ForwardModel:
                 return self._solution_row(y, s, v)
         regular = [m for m in members if m[2] >= 0 and self.regular[m[2]]]
         for Vl, y, i, _, cls in members:
-            pf = self._prepared_family(i) if i >= 0 and y is not None and cls == self._codes[i] else None
-            if pf is not None:
-                # The implied modes are this assignment's: its prepared family is F(V).
-                Cl, Ld, CLd = pf
-                lam0 = y[3:3 + 2 * K]
-                ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
-                if ff is not None:
-                    return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
-                break
+            if i < 0 or y is None or cls != self._codes[i] or (pf := self._prepared_family(i)) is None:
+                continue
+            # The implied modes are this assignment's: its prepared family is F(V).
+            Cl, Ld, CLd = pf
+            lam0 = y[3:3 + 2 * K]
+            ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
+            if ff is not None:
+                return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
+            break
         else:
             Vl = (regular or members)[0][0]
             V = np.array(Vl)
