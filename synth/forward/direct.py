@@ -337,19 +337,23 @@ class DirectModel(ForwardModel):
         kk = np.arange(K)
         ia = np.concatenate([4 * kk, 4 * kk + 1])
         ca, pa = self._Ca[ia], 1.0 / self._cn[ia]  # (D, 3) unit columns n'_0.., v_f_0..; lam = pa z
+        # lam0 = pa (Wh ca)^+ vh through the 3x3 Gram matrix (Wh ca has full column rank 3 here)
         WCa = ca @ self._Wh
-        lam0 = pa * (WCa @ np.linalg.solve(WCa.T @ WCa, vh))
-        _, _, Vt = np.linalg.svd(ca.T)
-        Ld = pa[:, None] * Vt[3:].T  # (D, D - 3)
+        lam0 = pa * (WCa @ (np.array(_inv3((WCa.T @ WCa).tolist())) @ vh))
         Cl = np.zeros((3 * K, D))
         Cl[kk, kk] = 1.0
         Cl[K + kk, kk] = Cl[2 * K + kk, kk] = mu
         Cl[K + kk, K + kk] = -1.0
         Cl[2 * K + kk, K + kk] = 1.0
-        cn = np.sqrt(np.einsum("ij,ij->i", Cl, Cl))
-        CLd = Cl @ Ld
-        if (np.sqrt(np.einsum("ij,ij->i", CLd, CLd)) < 1e-3 * cn).any():
+        cn2 = np.einsum("ij,ij->i", Cl, Cl)
+        # |Cl_i diag(pa) N|^2 over an orthonormal basis N of null(ca^T): the squared norm of the row minus that of
+        # its projection on range(ca), |w|^2 - (w ca) (ca^T ca)^-1 (ca^T w^T)
+        Rw = Cl * pa
+        RC = Rw @ ca
+        null2 = np.einsum("ij,ij->i", Rw, Rw) - np.einsum("ij,ij->i", RC @ np.array(_inv3((ca.T @ ca).tolist())), RC)
+        if (null2 < 1e-6 * cn2).any():
             raise _Doubt("a cone constraint nearly constant on the force family")
+        cn = np.sqrt(cn2)
         sf = max(1.0, float(np.abs(lam0).max()))
         sc = np.maximum(1.0, np.abs(verts).max(axis=1))
         dist = np.abs(verts[:, None, :] - verts[None, :, :]).max(axis=2) / sc[:, None]
