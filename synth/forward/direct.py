@@ -156,7 +156,7 @@ class DirectModel(ForwardModel):
         self.w = w = float(np.abs(Wh).sum(axis=0).max())
         # Singular assignments decisively of velocity rank 3 (PrunedModel's bound, over the distinct triples; the
         # largest eigenvalue of Bh is at most its trace).
-        det = np.linalg.det(unit[trip])[tpos]  # (n4, 8): the row minors, then the column minors
+        det = _det3(unit, trip)[tpos]  # (n4, 8): the row minors, then the column minors
         ad = np.abs(det)
         minors = det[:, 4:] * _SIGNS
         if not ((ad[:, :4].max(axis=1) * ad[:, 4:].max(axis=1)).min() * (4.0 / 9.0)
@@ -406,6 +406,14 @@ def _inv3(A: list[list[float]]) -> list[list[float]]:
     return [[c0 * r, (c * h - b * i) * r, (b * f - c * e) * r],
             [c1 * r, (a * i - c * g) * r, (c * d - a * f) * r],
             [c2 * r, (b * g - a * h) * r, (a * e - b * d) * r]]
+
+
+def _det3(u: Array, trip: Array) -> Array:
+    """``det [u_i; u_j; u_k]`` for each index triple ``(i, j, k)`` of ``trip`` (T, 3): the triple products
+    ``u_i . (u_j x u_k)`` of the rows of ``u`` (n, 3)."""
+    a, b, c = u[trip[:, 0]].T, u[trip[:, 1]].T, u[trip[:, 2]].T
+    return (a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
 
 
 def _inv3_batched(M: Array) -> Array:

@@ -126,20 +126,28 @@ class ForwardModel:
         except np.linalg.LinAlgError:
             pass
         self.null: dict[int, Array] = {}
+        VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
+        singular = np.zeros(nm, dtype=bool)
+        vunique = np.ones(nm, dtype=bool)
         bad = np.flatnonzero(~ok)
         if bad.size:
             # one batched SVD (LAPACK's routine on each matrix in turn: the same factors as one call per matrix)
             Us, Ss, Vts = np.linalg.svd(M[bad])
             ranks = (Ss > tol * w).sum(axis=1)
-            for r in np.unique(ranks).tolist():  # the pseudo-inverses of the same rank in one batch
+            for r in sorted(set(ranks.tolist())):  # the pseudo-inverses of the same rank in one batch
                 g = np.flatnonzero(ranks == r)
                 Vg, Ug = Vts[g], Us[g]
                 Pinv[bad[g]] = Vg[:, :r].transpose(0, 2, 1) @ (Ug[:, :, :r].transpose(0, 2, 1) / Ss[g, :r, None])
+                if r < D:
+                    # the velocity along each null vector: a family of velocities where it is not ~0
+                    vnull = np.abs(VEL[bad[g]] @ Vg[:, r:].transpose(0, 2, 1)).max(axis=(1, 2))
+                    vmax = np.maximum(1.0, np.abs(VEL[bad[g]]).max(axis=(1, 2)))
+                    vunique[bad[g]] = vnull <= GROUP_FACTOR * tol * vmax
+                    singular[bad[g]] = True
             for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
                 if r < D:
                     self.null[i] = Vt[r:].T
         Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
-        VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
         # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
         # (sticking) or sgn mu lam_n_k (sliding).
         inv_c = 1.0 / cnorm[colidx]
@@ -149,14 +157,6 @@ class ForwardModel:
         P[:, K + kk, 2 * kk + 1] = used[:, 1::2] * inv_c[:, 1::2]
         P[:, K + kk, 2 * kk] = sgn * mu * inv_c[:, 0::2]
         self.Q, self.VEL, self.P = Q, VEL, P
-        singular = np.zeros(nm, dtype=bool)
-        vunique = np.ones(nm, dtype=bool)
-        sing = list(self.null)
-        if sing:
-            singular[sing] = True
-            vmax = np.maximum(1.0, np.abs(VEL[sing]).max(axis=(1, 2)))
-            vnull = np.array([float(np.abs(VEL[j] @ Nn).max()) for j, Nn in self.null.items()])
-            vunique[sing] = vnull <= GROUP_FACTOR * tol * vmax
         self.regular = (~singular).tolist()
         vfam = singular & ~vunique
         self.vfam = vfam.tolist()
