@@ -1,5 +1,6 @@
-"""The index tables of the ``4**K`` mode assignments (which force columns and sign tests each uses) and the
-velocity families of singular assignments, shared by the reference model (:mod:`synth.forward.reference`)."""
+"""The index tables of the ``4**K`` mode assignments (which force columns and sign tests each uses), the friction-cone
+rows of the contact forces, and the velocity families of singular assignments, shared by the reference model
+(:mod:`synth.forward.reference`)."""
 
 from __future__ import annotations
 
@@ -47,6 +48,18 @@ def _tables(K: int) -> tuple[Any, ...]:
     for a in (codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam):
         a.setflags(write=False)
     return codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam
+
+
+def _cone_rows(K: int, mu: Array) -> Array:
+    """The friction-cone rows of every contact on ``lam = (lam_n, lam_t)`` (2K,): rows ``3k, 3k + 1, 3k + 2`` are
+    ``lam_n_k``, ``mu_k lam_n_k - lam_t_k`` and ``mu_k lam_n_k + lam_t_k`` (each ``>= 0`` in the cone)."""
+    C = np.zeros((3 * K, 2 * K))
+    kk = np.arange(K)
+    C[3 * kk, kk] = 1.0
+    C[3 * kk + 1, kk] = C[3 * kk + 2, kk] = mu
+    C[3 * kk + 1, K + kk] = -1.0
+    C[3 * kk + 2, K + kk] = 1.0
+    return C
 
 
 @dataclass

@@ -16,7 +16,7 @@ import numpy as np
 
 from synth._types import Array
 from synth.errors import InputError
-from synth.forward.assignments import _Family, _same_family, _tables
+from synth.forward.assignments import _cone_rows, _Family, _same_family, _tables
 from synth.forward.overflow import (
     _FLOAT_MAX,
     _GUARD,
@@ -561,18 +561,6 @@ class ForwardModel:
                         v_o_range, self.N.T @ v_o, self.F.T @ v_o, self._residual(v, v_o, reaction))
 
 
-
-
-def _cone_rows(K: int, mu: Array) -> Array:
-    """The friction-cone rows of every contact on ``lam = (lam_n, lam_t)`` (2K,): rows ``3k, 3k + 1, 3k + 2`` are
-    ``lam_n_k``, ``mu_k lam_n_k - lam_t_k`` and ``mu_k lam_n_k + lam_t_k`` (each ``>= 0`` in the cone)."""
-    C = np.zeros((3 * K, 2 * K))
-    kk = np.arange(K)
-    C[3 * kk, kk] = 1.0
-    C[3 * kk + 1, kk] = C[3 * kk + 2, kk] = mu
-    C[3 * kk + 1, K + kk] = -1.0
-    C[3 * kk + 2, K + kk] = 1.0
-    return C
 
 
 _last: list[Any] = [None, None, None, None]  # weakref(state), tol, damping bytes, model

@@ -87,6 +87,67 @@ def random_state(rng: np.random.Generator, K: int, mu_max: float = 1.2, spd: boo
     return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), float(rng.uniform(-1, 1))), rho)
 
 
+def channel_state(rng: np.random.Generator, K: int) -> ContactState:
+    """A ``2a x 2c`` box on the floor of a channel: both bottom corners on the floor (parallel normals, equal friction
+    vectors when the box is level), then a corner on the left wall and (``K = 4``) one on the right wall (antiparallel
+    normals): statically indeterminate. Drawn at random: the box's size, position and tilt (level half of the time),
+    which corners touch the walls (top or bottom), the walls' tilt (exactly vertical half of the time), one ``mu``
+    for all contacts or one each (sometimes 0), and scalar or SPD damping."""
+    a, c = float(rng.uniform(0.4, 1.5)), float(rng.uniform(0.2, 1.0))
+    p = rng.normal(size=2)
+    phi = 0.0 if rng.random() < 0.5 else float(rng.uniform(-0.05, 0.05))
+    rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+    up = rng.random() < 0.5
+    corners = [(-a, -c), (a, -c), (-a, c if up else -c), (a, c if up else -c)]
+    tilt = [0.0, 0.0] if rng.random() < 0.5 else [float(x) for x in rng.uniform(-0.05, 0.05, size=2)]
+    angles = [math.pi / 2, math.pi / 2, tilt[0], math.pi + tilt[1]]
+    mus = np.full(4, float(rng.uniform(0.0, 1.0))) if rng.random() < 0.5 else rng.uniform(0.0, 1.0, size=4)
+    if rng.random() < 0.1:
+        mus[:] = 0.0
+    rho = math.sqrt((a * a + c * c) / 3.0) * float(rng.uniform(0.8, 1.25))
+    cs = []
+    for k in range(K):
+        n = np.array([math.cos(angles[k]), math.sin(angles[k])])
+        pt = p + rot @ np.array(corners[k])
+        cs.append(ContactGeometry("B", n, angles[k], float(n @ pt), 0.0, pt, p - pt, 0.5, 1.0, rho, float(mus[k])))
+    B = random_spd(rng) if rng.random() < 0.5 else float(rng.uniform(0.2, 3.0)) * np.eye(3)
+    return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), phi), rho)
+
+
+def degenerate_state(rng: np.random.Generator, K: int) -> ContactState:
+    """A ``K``-contact state with a degeneracy drawn at random: two contacts with parallel or antiparallel normals
+    (the same or opposite angle), two coincident contact points, every mu = 0, a contact with a zero lever arm
+    (its point on the reference point), or all of them on one line (a flat face on a table); the other data
+    random."""
+    rho = float(rng.uniform(0.3, 1.5))
+    p = np.array(rng.normal(size=2))
+    ang = rng.uniform(0, 2 * math.pi, size=K)
+    arm = rng.normal(size=(K, 2)) * rng.uniform(0.2, 2.0, size=(K, 1))
+    mu = rng.uniform(0, 1.2, size=K)
+    kind = int(rng.integers(6))
+    i, j = (int(x) for x in rng.choice(K, size=2, replace=False))
+    if kind == 0:
+        ang[j] = ang[i]
+    elif kind == 1:
+        ang[j] = ang[i] + math.pi
+    elif kind == 2:
+        arm[j] = arm[i]
+    elif kind == 3:
+        mu[:] = 0.0
+    elif kind == 4:
+        arm[i] = 0.0
+    else:
+        ang[:] = math.pi / 2
+        arm[:, 1] = arm[0, 1]
+    cs = []
+    for k in range(K):
+        n = np.array([math.cos(ang[k]), math.sin(ang[k])])
+        cs.append(ContactGeometry("B", n, float(ang[k]), 0.0, 0.0, p - arm[k], arm[k].copy(), 0.5, 1.0, rho,
+                                  float(mu[k])))
+    B = random_spd(rng) if rng.random() < 0.7 else float(rng.uniform(0.2, 3.0)) * np.eye(3)
+    return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), 0.0), rho)
+
+
 def polygon_state(rng: np.random.Generator, K: int) -> ContactState:
     """``K`` basic contacts (types A and B) built by ``basic_contact`` from random convex polygons."""
     def ngon(m: int, center: Array) -> Polygon:

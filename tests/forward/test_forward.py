@@ -15,14 +15,26 @@ from numpy.typing import NDArray
 
 from synth.errors import IllPosedError, InputError, SynthError
 from synth.forward import predict
+from synth.forward.assignments import _tables
 from synth.forward.lcp import solve_all
 from synth.forward.reference import ForwardModel
-from synth.forward.results import Prediction, Solution
+from synth.forward.results import GROUP_FACTOR, SEP, STICK, Prediction, Solution
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
 
-from .states import BOX_FILE, ROOT, box_state, boxed_ranges, lever_state, polygon_state, random_state, wedge_state
+from .states import (
+    BOX_FILE,
+    ROOT,
+    box_state,
+    boxed_ranges,
+    channel_state,
+    degenerate_state,
+    lever_state,
+    polygon_state,
+    random_state,
+    wedge_state,
+)
 
 Array = NDArray[np.float64]
 
@@ -261,6 +273,100 @@ def test_scaling_the_command_scales_every_solution() -> None:
         for a, b in zip(base.solutions, heavy.solutions, strict=True):
             np.testing.assert_allclose(b.v_o, a.v_o, atol=1e-9)
             np.testing.assert_allclose(b.lam_t, 1e3 * a.lam_t, atol=1e-6 * max(1.0, float(np.max(np.abs(a.lam_t)))))
+
+
+def _one_svd_per_assignment(m: ForwardModel) -> tuple[Array, dict[int, Array], list[bool], list[bool]]:
+    """The reference's preparation of the singular assignments written out one at a time (as it was before the
+    batching): ``Q``, the null spaces, which assignments are regular and which are velocity families."""
+    K, tol = m.K, m.tol
+    codes, used, colidx, size, _, pair, _, _, _ = _tables(K)
+    nm, D = used.shape
+    Wh = np.linalg.inv(m.Bh)
+    Rall = np.empty((D, 3))
+    Rall[0::2], Rall[1::2] = m.N.T, m.F.T
+    Rall /= np.linalg.norm(Rall, axis=1)[:, None]
+    Call = np.empty((3, 4 * K))
+    Call[:, 0::4], Call[:, 1::4] = m.N, m.F
+    Call[:, 2::4], Call[:, 3::4] = m.N - m.mu * m.F, m.N + m.mu * m.F
+    Call /= np.linalg.norm(Call, axis=0)
+    WC = Wh @ Call
+    w = float(np.max(np.abs(Wh).sum(axis=0)))
+    M = np.where(pair, (Rall @ WC)[:, colidx].transpose(1, 0, 2), 0.0)
+    M[:, np.arange(D), np.arange(D)] += (~used) * w
+    Pinv = np.zeros((nm, D, D))
+    ok = np.zeros(nm, dtype=bool)
+    ri = np.flatnonzero(size <= 3)
+    try:
+        inv = np.linalg.inv(M[ri])
+        good = np.abs(inv).sum(axis=1).max(axis=1) * w * tol < 0.1
+        Pinv[ri[good]], ok[ri[good]] = inv[good], True
+    except np.linalg.LinAlgError:
+        pass
+    null: dict[int, Array] = {}
+    for i in np.flatnonzero(~ok).tolist():
+        U, S, Vt = np.linalg.svd(M[i])
+        r = int(np.sum(S > tol * w))
+        Pinv[i] = Vt[:r].T @ (U[:, :r].T / S[:r, None])
+        if r < D:
+            null[i] = Vt[r:].T
+    VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
+    vfam = [False] * nm
+    for j, Nn in null.items():
+        vn = VEL[j] @ Nn
+        vfam[j] = not float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
+    return -Pinv @ (Rall[None, :, :] * used[:, :, None]), null, [i not in null for i in range(nm)], vfam
+
+
+def _eager_family(m: ForwardModel, j: int) -> tuple[Array, Array, Array]:
+    """The force family of a statically indeterminate assignment as the reference built it eagerly: one cone row
+    per touching contact (``lam_n >= 0``) and two more per sticking one (``mu lam_n -+ lam_t >= 0``)."""
+    K = m.K
+    crow: list[Array] = []
+    for k, ck in enumerate(m._codes[j]):
+        if ck == SEP:
+            continue
+        e = np.zeros(2 * K)
+        e[k] = 1.0
+        crow.append(e)
+        if ck == STICK:
+            for sg in (-1.0, 1.0):
+                e = np.zeros(2 * K)
+                e[k], e[K + k] = m.mu[k], sg
+                crow.append(e)
+    Cl = np.array(crow).reshape(len(crow), 2 * K)
+    Ld = m.P[j] @ m.null[j]
+    return Cl, Ld, Cl @ Ld
+
+
+def _preparation_states(rng: np.random.Generator, n: int) -> list[ContactState]:
+    out = []
+    for K in (3, 4):
+        for i in range(n):
+            out.append((random_state, degenerate_state, channel_state)[i % 3](rng, K))
+    return out
+
+
+def test_batched_preparation_equals_one_svd_per_singular_assignment() -> None:
+    """The reference's batched SVDs, pseudo-inverses and velocity-family decisions are bit for bit those of one SVD
+    per singular assignment, and its force families, prepared on first use, those it built eagerly; on random,
+    degenerate (parallel normals, coincident points, mu = 0) and box-in-a-channel states, 3 and 4 contacts."""
+    rng = np.random.default_rng(31)
+    fams = 0
+    for st in _preparation_states(rng, 9):
+        m = ForwardModel(st)
+        Q, null, regular, vfam = _one_svd_per_assignment(m)
+        assert np.array_equal(m.Q, Q)
+        assert list(m.null) == list(null) and all(np.array_equal(m.null[j], null[j]) for j in null)
+        assert m.regular == regular and m.vfam == vfam
+        for j in null:
+            got = m._prepared_family(j)
+            if vfam[j]:
+                assert got is None
+                continue
+            assert got is not None and all(np.array_equal(a, b) for a, b in zip(got, _eager_family(m, j), strict=True))
+            fams += 1
+        assert m._prepared_family(-1) is None
+    assert fams > 100
 
 
 def test_prepared_model_and_cached_predict_agree() -> None:

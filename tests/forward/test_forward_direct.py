@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 import synth.forward as forward
 from synth.forward import predict
-from synth.forward.direct import DirectModel, _damping_doubt, _inv3, _inv3_batched, predict_direct
+from synth.forward.direct import DirectModel, _damping_doubt, _det3, _inv3, _inv3_batched, predict_direct
 from synth.forward.fast_many import _Doubt
 from synth.forward.lcp import solve_all
 from synth.forward.reference import ForwardModel
@@ -23,7 +23,16 @@ from synth.geometry.state import ContactState
 from synth.model.damping import damping_defect
 from synth.model.problem import Pose
 
-from .states import assert_finds_the_lcp_solutions, assert_same_prediction, commands, distinct, random_spd, states
+from .states import (
+    assert_finds_the_lcp_solutions,
+    assert_same_prediction,
+    channel_state,
+    commands,
+    degenerate_state,
+    distinct,
+    random_spd,
+    states,
+)
 
 Array = NDArray[np.float64]
 
@@ -76,40 +85,6 @@ def test_direct_model_equals_reference_on_thousands_of_random_states() -> None:
         assert families >= 0.1 * n, families
 
 
-def degenerate_state(rng: np.random.Generator, K: int) -> ContactState:
-    """A ``K``-contact state with a degeneracy drawn at random: two contacts with parallel or antiparallel normals
-    (the same or opposite angle), two coincident contact points, every mu = 0, a contact with a zero lever arm
-    (its point on the reference point), or all of them on one line (a flat face on a table); the other data
-    random."""
-    rho = float(rng.uniform(0.3, 1.5))
-    p = np.array(rng.normal(size=2))
-    ang = rng.uniform(0, 2 * math.pi, size=K)
-    arm = rng.normal(size=(K, 2)) * rng.uniform(0.2, 2.0, size=(K, 1))
-    mu = rng.uniform(0, 1.2, size=K)
-    kind = int(rng.integers(6))
-    i, j = (int(x) for x in rng.choice(K, size=2, replace=False))
-    if kind == 0:
-        ang[j] = ang[i]
-    elif kind == 1:
-        ang[j] = ang[i] + math.pi
-    elif kind == 2:
-        arm[j] = arm[i]
-    elif kind == 3:
-        mu[:] = 0.0
-    elif kind == 4:
-        arm[i] = 0.0
-    else:
-        ang[:] = math.pi / 2
-        arm[:, 1] = arm[0, 1]
-    cs = []
-    for k in range(K):
-        n = np.array([math.cos(ang[k]), math.sin(ang[k])])
-        cs.append(ContactGeometry("B", n, float(ang[k]), 0.0, 0.0, p - arm[k], arm[k].copy(), 0.5, 1.0, rho,
-                                  float(mu[k])))
-    B = random_spd(rng) if rng.random() < 0.7 else float(rng.uniform(0.2, 3.0)) * np.eye(3)
-    return ContactState(tuple(cs), B, Pose(float(p[0]), float(p[1]), 0.0), rho)
-
-
 def test_predict_equals_reference_on_degenerate_three_and_four_contact_states() -> None:
     """On degenerate states (parallel and antiparallel normals, coincident contact points, mu = 0, zero lever arms,
     a flat face) predict gives the reference's result (the direct model decides or hands the case over)."""
@@ -127,6 +102,52 @@ def test_predict_equals_reference_on_thousands_of_degenerate_states() -> None:
         outcomes, _, fallbacks = _compare(rng, n, K, 3, degenerate_state)
         assert sum(outcomes.values()) + fallbacks == 3 * n
         assert sum(outcomes.values()) > 0  # some degeneracies (mu = 0, a zero lever arm) are decided directly
+
+
+def test_predict_equals_reference_on_boxes_in_channels() -> None:
+    """On boxes in channels (floor contacts with parallel normals, walls with antiparallel ones; perturbed sizes,
+    positions, tilts, mu and damping: statically indeterminate force families) predict gives the reference's result,
+    and so does the direct model where it decides (a tilted box)."""
+    rng = np.random.default_rng(14)
+    for K in (3, 4):
+        outcomes, families, fallbacks = _compare(rng, 12, K, 3, channel_state)
+        assert sum(outcomes.values()) + fallbacks == 36
+        assert fallbacks > 0
+
+
+@pytest.mark.slow
+def test_predict_equals_reference_on_thousands_of_boxes_in_channels() -> None:
+    """The same on 1000 three-contact boxes in channels (3 commands each) and 500 four-contact ones (2 each): jammed
+    force families, velocity families (a box free to slide up between parallel walls) and unique motions."""
+    rng = np.random.default_rng(15)
+    for K, n, per in ((3, 1000, 3), (4, 500, 2)):
+        outcomes, families, fallbacks = _compare(rng, n, K, per, channel_state)
+        assert sum(outcomes.values()) + fallbacks == n * per
+        assert sum(outcomes.values()) > 0 and fallbacks > 0
+
+
+@pytest.mark.slow
+def test_predict_finds_the_physical_velocities_of_the_lcp_on_boxes_in_channels() -> None:
+    """On three-contact boxes in channels with unique velocities, every velocity of the LCP enumeration with
+    non-negative normal forces is a solution of predict and conversely; the LCP's forces lie in predict's force
+    ranges. (The LCP's enumeration of these degenerate states takes seconds and also returns index-set solutions
+    with a negative normal force, which are not motions: they are left out.)"""
+    rng = np.random.default_rng(16)
+    checked = 0
+    for _ in range(10):
+        state = channel_state(rng, 3)
+        v_c = next(commands(state, rng))
+        pred = predict(state, v_c)
+        if not all(s.velocity_unique for s in pred.solutions):
+            continue
+        sv = max(1.0, float(np.linalg.norm(v_c)))
+        ft = 1e-6 * max(float(np.linalg.norm(state.damping, 2)) * sv, 1.0)
+        lcp = [x for x in solve_all(state, v_c) if float(x[1].min()) >= -ft]
+        lv = distinct([v for v, _, _ in lcp], 1e-6 * sv)
+        assert len(lv) == len(pred.solutions), (pred.status, [s.v_o for s in pred.solutions], lv)
+        assert_finds_the_lcp_solutions(pred, lcp, 1e-6 * sv, ft)
+        checked += 1
+    assert checked >= 8
 
 
 @pytest.mark.slow
@@ -209,6 +230,15 @@ def test_adjugate_inverses_equal_numpy_inverses() -> None:
         _inv3_batched(S)
     with pytest.raises(_Doubt):
         _inv3(S[3].tolist())
+
+
+def test_triple_products_equal_numpy_determinants() -> None:
+    """_det3 (the triple products u_i . (u_j x u_k) of index triples of rows) equals numpy's 3x3 determinants."""
+    rng = np.random.default_rng(6)
+    u = rng.normal(size=(12, 3))
+    trip = rng.integers(0, 12, size=(200, 3))
+    np.testing.assert_allclose(_det3(u, trip), np.linalg.det(u[trip]), rtol=1e-12, atol=1e-12)
+    assert _det3(u, np.array([[0, 0, 1], [2, 3, 3]])).tolist() == [0.0, 0.0]
 
 
 def test_damping_doubt_accepts_only_what_damping_defect_accepts() -> None:
