@@ -156,7 +156,7 @@ class DirectModel(ForwardModel):
         self.w = w = float(np.abs(Wh).sum(axis=0).max())
         # Singular assignments decisively of velocity rank 3 (PrunedModel's bound, over the distinct triples; the
         # largest eigenvalue of Bh is at most its trace).
-        det = np.linalg.det(unit[trip])[tpos]  # (n4, 8): the row minors, then the column minors
+        det = _det3(unit, trip)[tpos]  # (n4, 8): the row minors, then the column minors
         ad = np.abs(det)
         minors = det[:, 4:] * _SIGNS
         if not ((ad[:, :4].max(axis=1) * ad[:, 4:].max(axis=1)).min() * (4.0 / 9.0)
@@ -337,19 +337,23 @@ class DirectModel(ForwardModel):
         kk = np.arange(K)
         ia = np.concatenate([4 * kk, 4 * kk + 1])
         ca, pa = self._Ca[ia], 1.0 / self._cn[ia]  # (D, 3) unit columns n'_0.., v_f_0..; lam = pa z
+        # lam0 = pa (Wh ca)^+ vh through the 3x3 Gram matrix (Wh ca has full column rank 3 here)
         WCa = ca @ self._Wh
-        lam0 = pa * (WCa @ np.linalg.solve(WCa.T @ WCa, vh))
-        _, _, Vt = np.linalg.svd(ca.T)
-        Ld = pa[:, None] * Vt[3:].T  # (D, D - 3)
+        lam0 = pa * (WCa @ (np.array(_inv3((WCa.T @ WCa).tolist())) @ vh))
         Cl = np.zeros((3 * K, D))
         Cl[kk, kk] = 1.0
         Cl[K + kk, kk] = Cl[2 * K + kk, kk] = mu
         Cl[K + kk, K + kk] = -1.0
         Cl[2 * K + kk, K + kk] = 1.0
-        cn = np.sqrt(np.einsum("ij,ij->i", Cl, Cl))
-        CLd = Cl @ Ld
-        if (np.sqrt(np.einsum("ij,ij->i", CLd, CLd)) < 1e-3 * cn).any():
+        cn2 = np.einsum("ij,ij->i", Cl, Cl)
+        # |Cl_i diag(pa) N|^2 over an orthonormal basis N of null(ca^T): the squared norm of the row minus that of
+        # its projection on range(ca), |w|^2 - (w ca) (ca^T ca)^-1 (ca^T w^T)
+        Rw = Cl * pa
+        RC = Rw @ ca
+        null2 = np.einsum("ij,ij->i", Rw, Rw) - np.einsum("ij,ij->i", RC @ np.array(_inv3((ca.T @ ca).tolist())), RC)
+        if (null2 < 1e-6 * cn2).any():
             raise _Doubt("a cone constraint nearly constant on the force family")
+        cn = np.sqrt(cn2)
         sf = max(1.0, float(np.abs(lam0).max()))
         sc = np.maximum(1.0, np.abs(verts).max(axis=1))
         dist = np.abs(verts[:, None, :] - verts[None, :, :]).max(axis=2) / sc[:, None]
@@ -402,6 +406,14 @@ def _inv3(A: list[list[float]]) -> list[list[float]]:
     return [[c0 * r, (c * h - b * i) * r, (b * f - c * e) * r],
             [c1 * r, (a * i - c * g) * r, (c * d - a * f) * r],
             [c2 * r, (b * g - a * h) * r, (a * e - b * d) * r]]
+
+
+def _det3(u: Array, trip: Array) -> Array:
+    """``det [u_i; u_j; u_k]`` for each index triple ``(i, j, k)`` of ``trip`` (T, 3): the triple products
+    ``u_i . (u_j x u_k)`` of the rows of ``u`` (n, 3)."""
+    a, b, c = u[trip[:, 0]].T, u[trip[:, 1]].T, u[trip[:, 2]].T
+    return (a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
 
 
 def _inv3_batched(M: Array) -> Array:

@@ -16,7 +16,7 @@ import numpy as np
 
 from synth._types import Array
 from synth.errors import InputError
-from synth.forward.assignments import _Family, _same_family, _tables
+from synth.forward.assignments import _cone_rows, _Family, _same_family, _tables
 from synth.forward.overflow import (
     _FLOAT_MAX,
     _GUARD,
@@ -56,6 +56,9 @@ class ForwardModel:
         More than four contacts, a damping matrix that is not 3x3 finite symmetric positive
         definite, or non-finite contact data.
     """
+
+    #: The statically indeterminate assignments whose force families :meth:`_prepared_family` prepares on demand.
+    _lazy_fam: frozenset[int] = frozenset()
 
     def __init__(self, state: ContactState, *, tol: float = 1e-9) -> None:
         self.tol = tol = _check_tol(tol)
@@ -123,14 +126,28 @@ class ForwardModel:
         except np.linalg.LinAlgError:
             pass
         self.null: dict[int, Array] = {}
-        for i in np.flatnonzero(~ok).tolist():
-            U, S, Vt = np.linalg.svd(M[i])
-            r = int(np.sum(S > tol * w))
-            Pinv[i] = Vt[:r].T @ (U[:, :r].T / S[:r, None])
-            if r < D:
-                self.null[i] = Vt[r:].T
-        Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
         VEL = WC[:, colidx].transpose(1, 0, 2) * used[:, None, :]
+        singular = np.zeros(nm, dtype=bool)
+        vunique = np.ones(nm, dtype=bool)
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            # one batched SVD (LAPACK's routine on each matrix in turn: the same factors as one call per matrix)
+            Us, Ss, Vts = np.linalg.svd(M[bad])
+            ranks = (Ss > tol * w).sum(axis=1)
+            for r in sorted(set(ranks.tolist())):  # the pseudo-inverses of the same rank in one batch
+                g = np.flatnonzero(ranks == r)
+                Vg, Ug = Vts[g], Us[g]
+                Pinv[bad[g]] = Vg[:, :r].transpose(0, 2, 1) @ (Ug[:, :, :r].transpose(0, 2, 1) / Ss[g, :r, None])
+                if r < D:
+                    # the velocity along each null vector: a family of velocities where it is not ~0
+                    vnull = np.abs(VEL[bad[g]] @ Vg[:, r:].transpose(0, 2, 1)).max(axis=(1, 2))
+                    vmax = np.maximum(1.0, np.abs(VEL[bad[g]]).max(axis=(1, 2)))
+                    vunique[bad[g]] = vnull <= GROUP_FACTOR * tol * vmax
+                    singular[bad[g]] = True
+            for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
+                if r < D:
+                    self.null[i] = Vt[r:].T
+        Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
         # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
         # (sticking) or sgn mu lam_n_k (sliding).
         inv_c = 1.0 / cnorm[colidx]
@@ -140,12 +157,6 @@ class ForwardModel:
         P[:, K + kk, 2 * kk + 1] = used[:, 1::2] * inv_c[:, 1::2]
         P[:, K + kk, 2 * kk] = sgn * mu * inv_c[:, 0::2]
         self.Q, self.VEL, self.P = Q, VEL, P
-        singular = np.zeros(nm, dtype=bool)
-        vunique = np.ones(nm, dtype=bool)
-        for j, Nn in self.null.items():
-            singular[j] = True
-            vn = VEL[j] @ Nn
-            vunique[j] = float(np.max(np.abs(vn))) <= GROUP_FACTOR * tol * max(1.0, float(np.max(np.abs(VEL[j]))))
         self.regular = (~singular).tolist()
         vfam = singular & ~vunique
         self.vfam = vfam.tolist()
@@ -179,26 +190,10 @@ class ForwardModel:
         self.thr = -tol * np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
         self.Big = Big
         self.phys = np.concatenate([np.ones(3), np.full(2 * K + 3, beta), np.ones(2 * K)])
-        # Statically indeterminate assignments (unique velocity): the force family's constraints.
+        # Statically indeterminate assignments (unique velocity): their force families' constraints, prepared when
+        # first needed (:meth:`_prepared_family`).
         self.fam: dict[int, tuple[Array, Array, Array]] = {}
-        for j, Nn in self.null.items():
-            if not vunique[j]:
-                continue
-            crow: list[Array] = []
-            for k, ck in enumerate(self._codes[j]):
-                if ck == SEP:
-                    continue
-                e = np.zeros(2 * K)
-                e[k] = 1.0
-                crow.append(e)
-                if ck == STICK:
-                    for sg in (-1.0, 1.0):
-                        e = np.zeros(2 * K)
-                        e[k], e[K + k] = mu[k], sg
-                        crow.append(e)
-            Cl = np.array(crow).reshape(len(crow), 2 * K)
-            Ld = P[j] @ Nn
-            self.fam[j] = (Cl, Ld, Cl @ Ld)
+        self._lazy_fam = frozenset(j for j in self.null if vunique[j])
 
     # ---------------------------------------------------------------------------------------
 
@@ -344,14 +339,15 @@ class ForwardModel:
                 return self._solution_row(y, s, v)
         regular = [m for m in members if m[2] >= 0 and self.regular[m[2]]]
         for Vl, y, i, _, cls in members:
-            if i >= 0 and y is not None and i in self.fam and cls == self._codes[i]:
-                # The implied modes are this assignment's: its prepared family is F(V).
-                Cl, Ld, CLd = self.fam[i]
-                lam0 = y[3:3 + 2 * K]
-                ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
-                if ff is not None:
-                    return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
-                break
+            if i < 0 or y is None or cls != self._codes[i] or (pf := self._prepared_family(i)) is None:
+                continue
+            # The implied modes are this assignment's: its prepared family is F(V).
+            Cl, Ld, CLd = pf
+            lam0 = y[3:3 + 2 * K]
+            ff = self._family_forces(Cl @ lam0, CLd, lam0, Ld)
+            if ff is not None:
+                return self._solution(np.array(Vl), ff[0], ff[1], None, s, v)
+            break
         else:
             Vl = (regular or members)[0][0]
             V = np.array(Vl)
@@ -361,6 +357,21 @@ class ForwardModel:
         if regular and regular[0][1] is not None:  # valid by its own tests (tolerance corner)
             return self._solution_row(regular[0][1], s, v)
         return None
+
+    def _prepared_family(self, j: int) -> tuple[Array, Array, Array] | None:
+        """The force family of the statically indeterminate assignment ``j`` (``None`` for any other), as
+        ``(Cl, Ld, Cl Ld)``: ``lam = lam0 + Ld y`` (``Ld = P_j N_j``, ``N_j`` the null space of its system) subject to
+        ``Cl lam >= 0``, the cone rows of its touching contacts (``lam_n_k >= 0``, and ``mu_k lam_n_k -+ lam_t_k >= 0``
+        when sticking), in contact order."""
+        f = self.fam.get(j)
+        if f is None and j in self._lazy_fam:
+            K, mu = self.K, self.mu
+            rows = [r for k, ck in enumerate(self._codes[j]) if ck != SEP
+                    for r in ((3 * k, 3 * k + 1, 3 * k + 2) if ck == STICK else (3 * k,))]
+            Cl = _cone_rows(K, mu)[rows]
+            Ld = self.P[j] @ self.null[j]
+            self.fam[j] = f = (Cl, Ld, Cl @ Ld)
+        return f
 
     def _family_forces(self, c0: Array, Cn: Array, lam0: Array,
                        Ld: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
