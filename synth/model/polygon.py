@@ -174,14 +174,7 @@ class Polygon:
 
     def transformed(self, x: float, y: float, phi: float) -> Array:
         """Vertices mapped by the pose ``(x, y, phi)`` (finite numbers): ``p + R(phi) v``, shape ``(n, 2)``."""
-        try:
-            ok = math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)
-        except TypeError:
-            ok = False
-        if not ok:
-            for name, value in (("x", x), ("y", y), ("phi", phi)):
-                check_number(value, name)
-        c, s = math.cos(phi), math.sin(phi)
+        c, s = _rotation(x, y, phi)
         return self.vertices @ np.array(((c, s), (-s, c))) + np.array((x, y))  # rows: R v
 
 
@@ -273,6 +266,16 @@ def place(mobile: Polygon, fixed: tuple[Polygon, ...], x: float, y: float, phi: 
     :meth:`Polygon.transformed` and :func:`to_frame` to round-off, on plain floats (for the few vertices of a
     control loop about 10 % of a sweep's time less than the array products, whose cost is numpy's per-call
     overhead)."""
+    c, s = _rotation(x, y, phi)
+    world = [[vx * c - vy * s + x, vx * s + vy * c + y] for vx, vy in mobile.points]
+    parts = tuple([[(px - x) * c + (py - y) * s, (py - y) * c - (px - x) * s] for px, py in f.points] for f in fixed)
+    stacked = parts[0] if len(parts) == 1 else [p for part in parts for p in part]
+    return Placement(world, stacked, parts)
+
+
+def _rotation(x: float, y: float, phi: float) -> tuple[float, float]:
+    """``(cos phi, sin phi)`` of a pose whose ``x``, ``y``, ``phi`` are finite numbers (else the error naming the
+    first that is not)."""
     try:
         ok = math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)
     except TypeError:
@@ -280,11 +283,7 @@ def place(mobile: Polygon, fixed: tuple[Polygon, ...], x: float, y: float, phi: 
     if not ok:
         for name, value in (("x", x), ("y", y), ("phi", phi)):
             check_number(value, name)
-    c, s = math.cos(phi), math.sin(phi)
-    world = [[vx * c - vy * s + x, vx * s + vy * c + y] for vx, vy in mobile.points]
-    parts = tuple([[(px - x) * c + (py - y) * s, (py - y) * c - (px - x) * s] for px, py in f.points] for f in fixed)
-    stacked = parts[0] if len(parts) == 1 else [p for part in parts for p in part]
-    return Placement(world, stacked, parts)
+    return math.cos(phi), math.sin(phi)
 
 
 def to_frame(pts: Array, x: float, y: float, phi: float) -> Array:
