@@ -55,7 +55,7 @@ TESTS_BY_MODULE: dict[str, list[str]] = {
     "synth/geometry/cedge.py": ["tests/geometry/*", "tests/commands/test_closed_form*.py"],
     "synth/geometry/desired.py": ["tests/geometry/*", "tests/commands/test_closed_form*.py"],
     "synth/geometry/cone.py": ["tests/geometry/test_cone.py", "tests/commands/test_wedging.py"],
-    "synth/geometry/detect.py": ["tests/geometry/test_detect.py", "tests/analysis/test_simulation.py",
+    "synth/geometry/detect.py": ["tests/geometry/test_detect*.py", "tests/analysis/test_simulation.py",
                                  "tests/test_bad_inputs.py"],
     "synth/commands/closed_form.py": ["tests/commands/test_closed_form*.py", "tests/commands/test_invariance.py",
                                       "tests/commands/test_presses.py"],
