@@ -92,8 +92,8 @@ def detect_contacts(mobile: Polygon, fixed: tuple[Polygon, ...], pose: Pose, tol
     """
     del rho
     try:
-        ok = (type(pose) is Pose and type(fixed) is tuple and 0.0 <= tol < math.inf and 0.0 <= mu < math.inf
-              and math.isfinite(pose.x + pose.y + pose.phi))
+        ok = (type(pose) is Pose and type(mobile) is Polygon and type(fixed) is tuple and 0.0 <= tol < math.inf
+              and 0.0 <= mu < math.inf and math.isfinite(pose.x + pose.y + pose.phi))
     except TypeError:
         ok = False
     if not ok:

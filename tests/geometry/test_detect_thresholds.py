@@ -107,3 +107,21 @@ def test_detection_refuses_a_tolerance_or_friction_that_is_not_a_finite_non_nega
 
     with pytest.raises(InputError, match=field):
         detect_contacts(TABLE, (TABLE,), Pose(0.0, 5.0, 0.0), tol, mu)
+
+
+def test_detection_runs_at_a_finite_pose_whose_coordinates_overflow_when_summed():
+    """A pose of finite numbers is valid even where ``x + y + phi`` overflows (the quick gate then fails and the
+    full checks accept it): detection runs, and finds no contact that far away."""
+    assert detect_contacts(TABLE, (TABLE,), Pose(1e308, 1e308, 0.0), 1e-9, 0.3) == []
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ((None, (TABLE,)), r"mobile must be a Polygon"),
+    ((TABLE, TABLE), r"fixed must be a tuple of Polygon, got Polygon"),
+    ((TABLE, [TABLE]), r"fixed must be a tuple of Polygon, got list \[Polygon"),
+])
+def test_detection_names_the_polygon_argument_that_is_wrong(args, message):
+    from synth.errors import InputError
+
+    with pytest.raises(InputError, match=message):
+        detect_contacts(*args, Pose(0.0, 5.0, 0.0), 1e-9, 0.3)
