@@ -30,6 +30,7 @@ from .states import (
     boxed_ranges,
     channel_state,
     degenerate_state,
+    distinct,
     lever_state,
     polygon_state,
     random_state,
@@ -107,14 +108,6 @@ def check_physical(state: ContactState, v_c: Array, sol: Solution, rtol: float =
         t = rtol * sf
         assert np.all(sol.lam_n_range[:, 0] - t <= sol.lam_n) and np.all(sol.lam_n <= sol.lam_n_range[:, 1] + t)
         assert np.all(sol.lam_t_range[:, 0] - t <= sol.lam_t) and np.all(sol.lam_t <= sol.lam_t_range[:, 1] + t)
-
-
-def distinct(vs: list[Array], tol: float) -> list[Array]:
-    out: list[Array] = []
-    for v in vs:
-        if not any(float(np.max(np.abs(v - w))) <= tol for w in out):
-            out.append(v)
-    return out
 
 
 def check_against_lcp(state: ContactState, v_c: Array) -> Prediction:
