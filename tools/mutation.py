@@ -188,9 +188,14 @@ class Score:
         return self.counts["killed"] + self.counts["survived"] + self.counts["no tests"]
 
     @property
-    def score(self) -> float:
-        """``killed / judged`` in percent (100 when nothing was judged)."""
-        return 100.0 * self.counts["killed"] / self.judged if self.judged else 100.0
+    def score(self) -> float | None:
+        """``killed / judged`` in percent; ``None`` when no mutant was judged (no score, not a perfect one)."""
+        return 100.0 * self.counts["killed"] / self.judged if self.judged else None
+
+    @property
+    def complete(self) -> bool:
+        """Whether every mutant has a result (a module with mutants not run has no score to quote yet)."""
+        return not self.counts["not run"] and self.judged + self.counts["equivalent"] > 0
 
 
 def scores(modules: list[str], equivalents: dict[str, Equivalent]) -> list[Score]:
@@ -228,27 +233,35 @@ def scores(modules: list[str], equivalents: dict[str, Equivalent]) -> list[Score
     return out
 
 
+def _pct(x: float | None) -> str:
+    """A score for the table: ``  -`` when there is none."""
+    return f"{x:6.1f}%" if x is not None else f"{'-':>7}"
+
+
 def print_table(rows: list[Score], threshold: float) -> bool:
-    """Print the score table; whether every module reaches ``threshold``."""
-    head = f"{'module':44} {'mutants':>7} {'killed':>6} {'survived':>8} {'no tests':>8} {'equiv.':>6} {'score':>7}"
+    """Print the score table; whether every module has all its mutants judged and reaches ``threshold``. A module
+    with mutants not run is marked (its score covers only the judged ones) and fails the check."""
+    head = (f"{'module':44} {'mutants':>7} {'killed':>6} {'survived':>8} {'no tests':>8} {'equiv.':>6} "
+            f"{'not run':>7} {'score':>7}")
     print(head)
     print("-" * len(head))
     ok = True
     tot: Counter[str] = Counter()
     for r in rows:
         c = r.counts
-        n = sum(v for k, v in c.items() if k != "not run") + c["not run"]
         tot.update(c)
-        flag = "" if r.score >= threshold and not c["not run"] else "  <--"
-        if c["not run"]:
-            flag = f"  ({c['not run']} not run)"
-        ok &= r.score >= threshold and not c["not run"]
-        print(f"{r.module:44} {n:7d} {c['killed']:6d} {c['survived']:8d} {c['no tests']:8d} {c['equivalent']:6d} "
-              f"{r.score:6.1f}%{flag}")
+        passed = r.complete and r.score is not None and r.score >= threshold
+        if r.complete and r.score is None:  # every mutant equivalent
+            passed = True
+        flag = "" if passed else ("  (incomplete)" if c["not run"] else "  <--")
+        ok &= passed
+        print(f"{r.module:44} {sum(c.values()):7d} {c['killed']:6d} {c['survived']:8d} {c['no tests']:8d} "
+              f"{c['equivalent']:6d} {c['not run']:7d} {_pct(r.score)}{flag}")
     judged = tot["killed"] + tot["survived"] + tot["no tests"]
     print("-" * len(head))
-    print(f"{'all core modules':44} {sum(tot.values()):7d} {tot['killed']:6d} {tot['survived']:8d} "
-          f"{tot['no tests']:8d} {tot['equivalent']:6d} {100.0 * tot['killed'] / max(judged, 1):6.1f}%")
+    print(f"{'all chosen modules':44} {sum(tot.values()):7d} {tot['killed']:6d} {tot['survived']:8d} "
+          f"{tot['no tests']:8d} {tot['equivalent']:6d} {tot['not run']:7d} "
+          f"{_pct(100.0 * tot['killed'] / judged if judged else None)}")
     return ok
 
 

@@ -1,9 +1,7 @@
 r"""The forward model of three and four contacts for one command: the pruned enumeration, solved for that command.
 
-:class:`~synth.forward.fast_many.PrunedModel` prepares a state for *every* command (each assignment's test rows as
-linear maps of the command, ``(assignments, rows, 3)`` arrays) and then runs the reference's ``_predict``; for a
-state seen once (a control loop's state changes every tick) that preparation is most of the time. :class:`DirectModel`
-decides the same prediction with far fewer and smaller numpy operations:
+:class:`DirectModel` decides the reference's prediction from the assignments that can matter
+(:mod:`synth.forward.pruning`), solved for the one command at hand, with small numpy operations:
 
 * **Regular assignments** (at most three velocity constraints) as compact ``3 x 3`` systems: the reference's
   system ``M`` of an assignment is block diagonal (its unused slots are ``w I``), so its used block ``M_u``
@@ -12,12 +10,12 @@ decides the same prediction with far fewer and smaller numpy operations:
   unit columns, ``P_u`` normalized variables -> forces). Each test row is the linear map of ``vh`` the reference
   builds (``A X``), so that its threshold ``-tol max(1, |row|_1)`` is the reference's.
 * **Singular assignments** (four or more velocity constraints) all have ``v_o = 0`` and pass their (velocity-only)
-  tests when the velocity rows of each decisively span ``R^3`` - checked, as in :class:`PrunedModel`, from the 3x3
+  tests when the velocity rows of each decisively span ``R^3`` - checked from the 3x3
   minors of the rows and columns of the assignments with four unknowns (one batched cross product over the distinct
   triples). They form one zero-velocity group with the regular assignments of zero velocity; its solution is the
   all-stick force family ``{lam : sum_k lam_n_k n'_k + lam_t_k v_f_k = -B v_c, lam_k in its cone}``, ranged from
   its vertices (the regular three-unknown assignments of zero velocity) and its rays (the four-unknown assignments'
-  null vectors), exactly as :meth:`PrunedModel._family_forces` does. Its reference particular solution ``lam0``
+  null vectors). Its reference particular solution ``lam0``
   (the minimum-norm one, in the normalized variables) is ``z0 = -(Wh C)^+ vh``; its null space that of ``C``.
 * Groups by velocity, exact members, labels and the solutions are formed as in the reference's ``_predict`` (its
   :meth:`~synth.forward.reference.ForwardModel._solution_row` and ``_solution`` build the :class:`Solution`).
@@ -41,7 +39,7 @@ import numpy as np
 from synth._types import Array
 from synth.errors import InputError
 from synth.forward.assignments import _tables
-from synth.forward.fast_many import DOUBT, RANK_MARGIN, _Doubt, _pruning_tables
+from synth.forward.pruning import DOUBT, RANK_MARGIN, _Doubt, _pruning_tables
 from synth.forward.reference import ForwardModel
 from synth.forward.results import GROUP_FACTOR, STICK, Prediction, Solution
 from synth.geometry.state import ContactState
@@ -71,8 +69,9 @@ def _direct_tables(K: int) -> tuple[Any, ...]:
     ``perm`` the order of the unit vectors (rows ``n'_k, v_f_k``, then the reference's ``4K`` columns, then zero)
     among ``[N, F, N - mu F, N + mu F, 0]``; ``trip`` / ``tpos`` the distinct vector triples of the row and column
     minors of the four-unknown assignments and each one's eight (four row minors, four column minors); ``cols4``
-    their columns and ``E`` their lam maps ``(E1, E2)`` of :class:`PrunedModel`; then the regular assignments'
-    positions, the first singular assignment's, the all-stick one's, and the regular assignments' codes.
+    their columns and ``E`` their lam maps ``(E1, E2)`` (:func:`~synth.forward.pruning._pruning_tables`); then the
+    regular assignments' positions, the first singular assignment's, the all-stick one's, and the regular
+    assignments' codes.
     """
     codes, used, colidx, size, _, _, t_reg, _, _ = _tables(K)
     D = 2 * K
@@ -154,8 +153,8 @@ class DirectModel(ForwardModel):
         nrm[D] = nrm[-1] = 1.0
         unit = raw / nrm[:, None]
         self.w = w = float(np.abs(Wh).sum(axis=0).max())
-        # Singular assignments decisively of velocity rank 3 (PrunedModel's bound, over the distinct triples; the
-        # largest eigenvalue of Bh is at most its trace).
+        # Singular assignments decisively of velocity rank 3 (a lower bound on the third singular value, over the
+        # distinct triples; the largest eigenvalue of Bh is at most its trace).
         det = _det3(unit, trip)[tpos]  # (n4, 8): the row minors, then the column minors
         ad = np.abs(det)
         minors = det[:, 4:] * _SIGNS
@@ -309,7 +308,7 @@ class DirectModel(ForwardModel):
         return None
 
     def _zero_family(self, vh: Array, xall: Array) -> tuple[Array, tuple[Array, Array] | None] | None:
-        """:meth:`PrunedModel._family_forces` of the all-stick family at ``v_o = 0``: its representative (the
+        """The all-stick force family at ``v_o = 0``: its representative (the
         centroid of its distinct vertices) and ranges, ``None`` when it is empty; :class:`_Doubt` where a decision
         is within :data:`DOUBT`. Its vertices are the forces of the three-unknown assignments (all of zero velocity
         here), its rays the four-unknown assignments' null vectors."""

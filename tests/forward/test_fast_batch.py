@@ -14,8 +14,7 @@ from synth.forward.fast_batch import contact_floats, unique_sliding
 from synth.forward.reference import ForwardModel
 from synth.geometry.state import ContactState
 
-from .states import box_state, polygon_state, random_state, wedge_state
-from .test_forward_pruned import commands
+from .states import box_state, commands, polygon_state, random_state, wedge_state
 
 CODES = list(itertools.product((2, 3), repeat=2))
 NAMES = {2: "slide+", 3: "slide-"}

@@ -15,8 +15,8 @@ from numpy.typing import NDArray
 import synth.forward as forward
 from synth.forward import predict
 from synth.forward.direct import DirectModel, _damping_doubt, _det3, _inv3, _inv3_batched, predict_direct
-from synth.forward.fast_many import _Doubt
 from synth.forward.lcp import solve_all
+from synth.forward.pruning import _Doubt
 from synth.forward.reference import ForwardModel
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
@@ -70,6 +70,32 @@ def test_direct_model_equals_reference_on_random_three_and_four_contact_states()
         outcomes, families, fallbacks = _compare(rng, 12, K, 3)
         assert sum(outcomes.values()) >= 0.6 * 36, (K, outcomes, fallbacks)
         assert outcomes["unique"] > 0
+
+
+def test_predict_uses_the_direct_model_for_three_and_four_contacts(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The default predict decides three- and four-contact states without the reference model when it can (the
+    direct model, synth.forward.direct), with the reference's result."""
+    rng = np.random.default_rng(5)
+    calls = []
+
+    def no_reference(state: ContactState, *, tol: float = 1e-9) -> ForwardModel:
+        calls.append(len(state.contacts))
+        return ForwardModel(state, tol=tol)
+
+    monkeypatch.setattr(forward, "forward_model", no_reference)
+    decided = 0
+    for K in (3, 4):
+        for state in states(rng, 10, K):
+            v_c = rng.normal(size=3)
+            direct = predict_direct(state, v_c)
+            n = len(calls)
+            pred = predict(state, v_c)
+            if direct is not None:
+                decided += 1
+                assert len(calls) == n  # no reference model built
+                assert_same_prediction(pred, direct, state, v_c, rtol=0.0)
+                assert_same_prediction(pred, ForwardModel(state).predict(v_c), state, v_c)
+    assert decided >= 10
 
 
 @pytest.mark.slow

@@ -247,7 +247,7 @@ def test_degenerate_cases_fall_back_to_the_reference(name: str, state: ContactSt
         with pytest.raises(InputError, match=str(exc)[:30].replace("(", r"\(").replace("[", r"\[")):
             predict(state, v_c)
         return
-    if len(state.contacts) > 2:  # predict's path for K = 3, 4 is the pruned model (test_forward_pruned.py)
+    if len(state.contacts) > 2:  # predict's path for K = 3, 4 is the direct model (test_forward_direct.py)
         assert_same_prediction(predict(state, v_c), ref, state, np.asarray(v_c, dtype=float))
         return
     assert predict(state, v_c).to_dict() == ref.to_dict()
