@@ -69,6 +69,8 @@ TESTS_BY_MODULE: dict[str, list[str]] = {
     "synth/model/*": ["tests/model/*", "tests/io/*", "tests/test_bad_inputs.py"],
 }
 STATS = ROOT / "mutants" / "mutmut-stats.json"
+#: Every test mutmut recorded for each function, before :func:`restrict_tests` (a side file of this tool).
+FULL = ROOT / "mutants" / "tests-by-function.full.json"
 
 
 def test_globs(path: str) -> list[str]:
@@ -80,16 +82,25 @@ def test_globs(path: str) -> list[str]:
 
 
 def restrict_tests(modules: list[str]) -> None:
-    """Keep, in mutmut's recorded test associations, only each module's own test files (idempotent)."""
+    """Keep, in mutmut's recorded test associations, only each module's own test files (idempotent).
+
+    The associations as mutmut recorded them are kept in :data:`FULL` (merged over runs, tests that no longer exist
+    dropped), so that widening :data:`TESTS_BY_MODULE` needs no new stats run: the restriction is re-derived from
+    them each time."""
     if not STATS.exists():
         return
     stats = json.loads(STATS.read_text("utf-8"))
     by_fn = stats["tests_by_mangled_function_name"]
-    prefixes = sorted(((dotted(m) + ".x", test_globs(m)) for m in modules), key=lambda x: -len(x[0]))
+    known = set(stats["duration_by_test"])
+    full = json.loads(FULL.read_text("utf-8")) if FULL.exists() else {}
     for fn, tests in by_fn.items():
+        full[fn] = sorted((set(full.get(fn, ())) | set(tests)) & known)
+    FULL.write_text(json.dumps(full), "utf-8")
+    prefixes = sorted(((dotted(m) + ".x", test_globs(m)) for m in modules), key=lambda x: -len(x[0]))
+    for fn in by_fn:
         for prefix, globs in prefixes:
             if fn.startswith(prefix):
-                by_fn[fn] = [t for t in tests if any(fnmatch.fnmatch(t.split("::")[0], g) for g in globs)]
+                by_fn[fn] = [t for t in full[fn] if any(fnmatch.fnmatch(t.split("::")[0], g) for g in globs)]
                 break
     STATS.write_text(json.dumps(stats), "utf-8")
 
@@ -283,9 +294,11 @@ def main(argv: list[str] | None = None) -> int:
     modules = core_modules()
     chosen = select(modules, args.module) if args.module else modules
     if not args.report:
-        if not STATS.exists():  # the stats run (which tests call which function) first, on the whole selection
-            subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), "no-such-mutant"],
-                           cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # The stats pass first (which tests call which function; after a change of the tests only theirs, and the
+        # results those tests may change are reset), with no mutant to run; then the associations are restricted to
+        # each module's own tests, before any mutant runs.
+        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), "no-such-mutant"],
+                       cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         restrict_tests(modules)
         cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
         if args.resume or args.retest:
