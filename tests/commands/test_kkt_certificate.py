@@ -266,3 +266,18 @@ def test_a_feasible_point_off_complementarity_is_accepted_within_the_gap_toleran
     assert res == pytest.approx((0.0, d / 8, d + d * d / 8), rel=1e-9)
     assert res[2] == pytest.approx(_gap_by_definition(qp, x, qp.lam), rel=1e-12)
     assert _accepts(qp, x, qp.lam) is ok
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_a_solution_with_a_non_finite_component_is_never_accepted(bad: float) -> None:
+    """A NaN or infinite component of x is refused with a SolverError naming the solution, though its residuals
+    without multipliers (those of a backend that returns none) pass: max(0, NaN) is 0 and an infinite |x| makes the
+    relative tolerance infinite. The same point with finite components is accepted."""
+    x = [0.5, bad, -0.25]
+    with np.errstate(all="ignore"):
+        res = kkt_arrays(np.eye(3), np.zeros(3), np.eye(3), None, 3, np.array(x), None)
+    assert res[1:] == (0.0, 0.0)
+    with pytest.raises(SolverError, match="non-finite solution"):
+        checked("t", res, 1.0, x, 0.0, None, TOL, None)
+    info = checked("t", (0.0, 0.0, 0.0), 1.0, [0.5, 0.0, -0.25], 0.0, None, TOL, None)
+    assert info.status == "optimal"

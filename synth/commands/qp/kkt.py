@@ -8,6 +8,7 @@ scale ``max(1, |q|_inf, |h|_inf, |x|_inf)``.
 
 from __future__ import annotations
 
+import math
 import operator
 from typing import Any
 
@@ -23,8 +24,11 @@ def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[f
             iters: int | None, tol: float, problem: Any) -> SolverInfo:
     """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``,
     relative to ``max(1, scale, |x|_inf)`` (``xl``: the solution as a list); a SolverError (with
-    ``problem`` attached) if they do not."""
+    ``problem`` attached) if they do not, or if a component of the solution is not finite (``max(0, ...)`` and the
+    scale would let a NaN or an infinite ``x`` pass)."""
     pr, dr, gap = res
+    if not all(map(math.isfinite, xl)):
+        raise SolverError(name, f"non-finite solution x = {xl}", problem)
     sc = max(1.0, scale, max(xl), -min(xl))
     if not (pr <= tol * sc and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
