@@ -106,7 +106,7 @@ def _closed_form_parts(gs: tuple[ContactScalars, ...], p1: Vec3, p2: Vec3, speed
         c0, c1, c2 = b_1 * b0, b_1 * b1, b_1 * b2
         w0, w1, w2 = b_0 * a0 + c0, b_0 * a1 + c1, b_0 * a2 + c2  # beta_i e_i + beta_j e_j
         nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        if nw <= 1e-12:
+        if nw <= 1e-12 * (b_0 + b_1):  # relative: |beta_i e_i + beta_j e_j| <= beta_i + beta_j (unit edges)
             raise IllPosedError("the weighted cone edges beta_i e_i + beta_j e_j cancel: no contact force direction")
         s = -push / nw
         v_f = (s * w0, s * w1, s * w2)

@@ -230,3 +230,13 @@ def test_commanded_twist_is_the_rigid_motion_of_the_object() -> None:
     d = cmd.to_dict()
     assert np.allclose([d["twist_world"][k] for k in ("v_x", "v_y", "omega_rad_s")], tw, atol=0)
     assert np.allclose([d["twist_object"][k] for k in ("v_x", "v_y", "omega_rad_s")], to, atol=0)
+
+
+@pytest.mark.parametrize("scale", [1e-30, 1e-13, 1.0, 1e13, 4e29])
+def test_only_the_ratio_of_the_weights_decides_whether_the_cone_edges_cancel(scale: float) -> None:
+    """The weights beta and c beta give the same command for every c > 0 (only their ratio counts): on the pinched
+    vertex the edges cancel for equal weights at every scale, and beta = c (2, 1) pushes along e_a = (0, 1, 0)."""
+    with pytest.raises(IllPosedError, match="cancel"):
+        closed_form_command(_pinched((scale, scale)), predict=False)
+    cmd = closed_form_command(_pinched((2.0 * scale, scale)), predict=False)
+    assert np.allclose(cmd.v_f, [0.0, -0.5, 0.0], atol=1e-14)
