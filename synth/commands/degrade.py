@@ -75,7 +75,7 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
     failures: list[str] = []
 
     def attempt(s: float) -> Command | None:
-        u = None if s <= 0.0 else (uncertainty if s >= 1.0 else uncertainty.scaled(s, mu0))
+        u = uncertainty if s >= 1.0 else uncertainty.scaled(s, mu0)  # 0 < s <= 1: the nominal QP is tried below
         try:
             cmd = synthesize_from_state(state, p2, speed=speed, push=push, beta=beta, uncertainty=u, solver=solver,
                                         tol=tol, predict=predict)
@@ -84,7 +84,7 @@ def degraded_command(state: ContactState, p2: Array, *, speed: float, push: floa
         except SolverError as exc:  # a numerical failure at this fraction: reported, and a smaller one is tried
             failures.append(f"{s:.3g} of the set: {exc}")
             return None
-        cmd.details["set_scale"] = max(0.0, min(1.0, s))
+        cmd.details["set_scale"] = s
         return cmd
 
     full = attempt(1.0)
