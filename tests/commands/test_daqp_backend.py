@@ -104,7 +104,7 @@ def test_box_qp_through_a_command_qp_is_the_clipped_unconstrained_minimum() -> N
 
 def test_an_equality_row_holds_with_either_sign_of_its_multiplier() -> None:
     """The QP min 1/2|x|^2 + q0 x0 s.t. x0 + x1 = 1 (an equality row) and x1 <= 5 (inactive): x = (3/2, -1/2) for
-    q0 = -2 (multiplier -1/2), x = (-1/2, 3/2) for q0 = +2 (multiplier +3/2)."""
+    q0 = -2 (multiplier +1/2), x = (-1/2, 3/2) for q0 = +2 (multiplier -3/2, from x + q + lam (1, 1) = 0)."""
     for q0, want in ((-2.0, [1.5, -0.5]), (2.0, [-0.5, 1.5])):
         qp = _command_qp([[1.0, 0.0], [0.0, 1.0]], [q0, 0.0], [[0.0, 1.0]], [5.0], [[1.0, 1.0]], [1.0])
         x, info = solve(qp, 1e-9)
