@@ -692,7 +692,7 @@ def test_the_box_check_is_bounded_to_eight_rounds_of_its_grid() -> None:
 
     def ok(x: Array) -> bool:
         v = float(x[0])
-        good = (v / 0.025) % 1.0 == 0.0
+        good = abs(v / 0.025 - round(v / 0.025)) < 1e-9
         seen.append((abs(v), good))
         return good
 
