@@ -38,3 +38,10 @@ def test_the_threshold_is_inclusive_and_equivalents_do_not_count(killed: int, su
     assert print_table([s], 90.0) is passes
     out = capsys.readouterr().out
     assert (f"{100.0 * killed / (killed + survived):6.1f}%" if killed + survived else "-") in out
+
+
+def test_a_module_without_mutants_is_marked_so_and_does_not_fail(capsys: pytest.CaptureFixture[str]) -> None:
+    """A module of which mutmut made no mutant (its results file exists and is empty) has no score and is marked
+    '(no mutants)'; a module whose results file is missing counts as not run."""
+    assert print_table([_score()], 90.0) is True
+    assert capsys.readouterr().out.splitlines()[2].endswith("(no mutants)")

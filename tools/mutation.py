@@ -265,6 +265,8 @@ def print_table(rows: list[Score], threshold: float) -> bool:
         if r.complete and r.score is None:  # every mutant equivalent
             passed = True
         flag = "" if passed else ("  (incomplete)" if c["not run"] else "  <--")
+        if not sum(c.values()):  # mutmut made no mutant (e.g. its only function is decorated): nothing to score
+            passed, flag = True, "  (no mutants)"
         ok &= passed
         print(f"{r.module:44} {sum(c.values()):7d} {c['killed']:6d} {c['survived']:8d} {c['no tests']:8d} "
               f"{c['equivalent']:6d} {c['not run']:7d} {_pct(r.score)}{flag}")
