@@ -23,6 +23,17 @@ where ``det[g_i(mu), g_j(mu), B v_c] = 0`` for two cone generators ``g = n'_k -+
 (up to round-off) by evaluating them at Chebyshev points and interpolating; spurious roots of a
 polynomial that vanishes identically only add breakpoints, which costs one more forward-model call
 where the caller checks each piece, never a wrong answer.
+
+All this assumes that every assignment with one to three force variables has a regular system
+``M(mu)`` except at isolated ``mu`` (the roots of ``det M``, which are breakpoints). Where one is
+singular for every ``mu`` - for two contacts, ``(stick, slide)`` when the sliding contact's normal
+line passes through the sticking contact's point (a box in a corner with its wall contact at floor
+level; two contacts pinching the part on one line of action), or ``(slide, slide)`` when the two
+normals are one line - the forward model solves it by its singular rules (null spaces, families of
+velocities or forces), and its solution set can change at values of ``mu`` that are roots of none of
+these polynomials (seen in random pinched states: families gaining or losing members).
+:func:`breakpoints_complete` tells whether the assumption holds, with a margin over the forward
+model's own singularity test; the caller must not treat the breakpoints as complete where it does not.
 """
 
 from __future__ import annotations
@@ -139,6 +150,48 @@ def mu_breakpoints(state: ContactState, v_c: Array, mu_max: float) -> list[float
         if not merged or x - merged[-1] > 1e-12 * max(1.0, hi):
             merged.append(x)
     return merged
+
+
+#: An assignment's system counts as singular for every ``mu`` when its smallest singular value, in the forward
+#: model's normalization (unit rows ``n'_k``, ``v_f_k`` and unit force columns, ``Wh = (B / max diag B)^-1``), stays
+#: below this multiple of ``|Wh|_1`` at every interpolation node. The forward model takes its singular path below
+#: ``tol |Wh|_1`` (``tol = 1e-9`` by default): 1e-6 leaves three orders of magnitude between the two.
+SINGULAR_SIGMA = 1e-6
+
+
+def breakpoints_complete(state: ContactState, mu_max: float) -> bool:
+    """Whether :func:`mu_breakpoints` is complete for ``state`` on ``[0, mu_max]``: every mode assignment with one
+    to three force variables has a regular system somewhere in the range (module docstring). False when one is
+    singular at every interpolation node (smallest singular value below :data:`SINGULAR_SIGMA` in the forward
+    model's normalization); then the solution set can change between breakpoints."""
+    K = len(state.contacts)
+    B = np.asarray(state.damping, dtype=float)
+    Wh = np.linalg.inv(B / float(np.max(np.diag(B))))
+    w = float(np.max(np.abs(Wh).sum(axis=0)))
+    N = [np.array(g.scalars.n_prime) for g in state.contacts]
+    F = [np.array(g.scalars.v_f) for g in state.contacts]
+    Nu = [n / np.linalg.norm(n) for n in N]
+    Fu = [f / np.linalg.norm(f) for f in F]
+    deg = 4
+    nodes = np.cos(np.pi * (np.arange(2 * deg + 1) + 0.5) / (2 * deg + 1))
+    mus = float(mu_max) * (nodes + 1.0) / 2.0
+    for codes in itertools.product(range(4), repeat=K):
+        m_vars = sum(2 if c == STICK else 1 if c != SEP else 0 for c in codes)
+        if m_vars == 0 or m_vars > 3:
+            continue
+        R = np.array([Nu[k] for k in range(K) if codes[k] != SEP] + [Fu[k] for k in range(K) if codes[k] == STICK])
+        cols = []  # each (nodes, 3): the unit force columns at every node
+        for k, c in enumerate(codes):
+            if c == STICK:
+                cols += [np.broadcast_to(Nu[k], (mus.size, 3)), np.broadcast_to(Fu[k], (mus.size, 3))]
+            elif c != SEP:
+                sigma = 1.0 if c == SLIDE_POS else -1.0
+                col = N[k] - sigma * mus[:, None] * F[k]
+                cols.append(col / np.linalg.norm(col, axis=1)[:, None])
+        M = (R @ Wh) @ np.stack(cols, axis=2)  # (nodes, m, m)
+        if float(np.max(np.linalg.svd(M, compute_uv=False)[:, -1])) < SINGULAR_SIGMA * w:
+            return False
+    return True
 
 
 def _adjugate(M: Array) -> Array:

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from synth._types import Array
-from synth.certify.breakpoints import mu_breakpoints
+from synth.certify.breakpoints import breakpoints_complete, mu_breakpoints
 from synth.certify.scenarios import Scenario, perturb_state
 from synth.checks import check_vector
 from synth.forward import predict
@@ -63,7 +63,7 @@ METHODS = {
     "mu_interval": "exact: the forward model on every piece between the breakpoints of the mode conditions in mu "
                    "(roots of polynomials) and at each breakpoint; open ends bisected to 1e-12",
     "mu_interval_sampled": "sampled: a scan of 2001 points of [0, MU_MAX] and bisection to 1e-12 (more than two "
-                           "contacts: no exact breakpoints)",
+                           "contacts, or a mode system singular for every mu: no exact breakpoints)",
     "normal_angle": "sampled: first failure on rays through a 9-per-dimension grid of the box boundary (32 steps, "
                     "bisection to 1e-7), then the box checked on a 21^K grid",
     "position": "sampled: as normal_angle, the search range being the object's size",
@@ -230,8 +230,9 @@ def _scan_breakpoints(lo: float, hi: float, n: int = 2001) -> list[float]:
 def mu_interval(state: ContactState, v_c: Array, pred: Callable[[ContactState], bool],
                 mu0: float) -> tuple[tuple[float, float], bool]:
     """Interval of common friction coefficients around ``mu0`` where ``pred(state at mu)`` holds, and whether it is
-    exact (breakpoints known: one or two contacts) or sampled."""
-    exact = len(state.contacts) <= 2
+    exact (breakpoints known: one or two contacts whose mode systems are regular but at isolated ``mu``, see
+    :func:`synth.certify.breakpoints.breakpoints_complete`) or sampled."""
+    exact = len(state.contacts) <= 2 and breakpoints_complete(state, MU_MAX)
     bps = mu_breakpoints(state, v_c, MU_MAX) if exact else _scan_breakpoints(0.0, MU_MAX)
     iv = interval_around(lambda m: pred(_with_mu(state, m)), min(max(mu0, 0.0), MU_MAX), 0.0, MU_MAX, bps)
     return ((math.nan, math.nan) if iv is None else iv), exact
