@@ -10,7 +10,7 @@ decomposition ``P = L + conv(V) + cone(R)``:
 1. *Constant rows* (``|Cn_i| ~ 0``) are tested once (``c0_i >= -eps``); the others are
    normalized to unit length.
 2. *Lineality space* ``L = null(Cn)``: from the SVD ``Cn = U S W^T``, the directions with a
-   singular value below ``RANK_RTOL S_max`` span ``L``; an objective with a component along
+   singular value at or below ``RANK_RTOL S_max`` span ``L``; an objective with a component along
    ``L`` is unbounded both ways. The rest lives in ``y = Z w``, ``w in R^r``, where ``A = Cn Z``
    has full column rank and ``P' = {w : c0 + A w >= 0}`` is pointed.
 3. *Vertices* ``V``: every ``r``-subset ``I`` of (unit) rows with ``|det A_I| > SUBSET_RTOL``
@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from synth._types import Array
+from synth.errors import InputError
 
 __all__ = ["PolyhedronRanges", "polyhedron_ranges"]
 
@@ -76,7 +77,8 @@ class PolyhedronRanges:
     vertices : array (n_v, d)
         The distinct vertices of the pointed part, in ``y`` (plus the lineality space's origin).
     rays : array (n_r, d)
-        Unit extreme rays of the recession cone's pointed part, in ``y``.
+        Unit extreme rays of the recession cone's pointed part, in ``y``; computed only when there is an objective
+        (``p >= 1``: they decide unbounded maxima), empty (shape ``(0, d)``) otherwise.
     lineality : array (d, d - r)
         Orthonormal basis of the lineality space (the lines contained in the polyhedron).
     """
@@ -160,11 +162,18 @@ def polyhedron_ranges(c0: Array, Cn: Array, obj0: Array, objd: Array) -> Polyhed
         ``lo``, ``hi`` (p,) with ``-inf`` / ``inf`` for unbounded ends, a point of ``P`` and the
         decomposition ``P = lineality + conv(vertices) + cone(rays)``; ``None`` when ``P`` is
         empty (within the feasibility tolerance, see the module docstring).
+
+    Raises
+    ------
+    InputError
+        When ``c0`` or ``Cn`` has a non-finite entry (an infinite constant would pass or fail every test).
     """
     c0 = np.asarray(c0, dtype=float)
     Cn = np.asarray(Cn, dtype=float)
     obj0 = np.asarray(obj0, dtype=float)
     objd = np.asarray(objd, dtype=float)
+    if not (np.all(np.isfinite(c0)) and np.all(np.isfinite(Cn))):
+        raise InputError("polyhedron_ranges: the constraints c0 + Cn y >= 0 must be finite")
     m, d = Cn.shape
     p = obj0.shape[0]
     rn = np.linalg.norm(Cn, axis=1)

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from synth._types import Array
+from synth.errors import InputError
 from synth.forward.polytope import (
     FEAS_RTOL,
     OBJ_ATOL,
@@ -476,3 +477,30 @@ def test_one_parameter_objectives_below_1e13_of_the_largest_are_constant() -> No
             assert res is not None
             assert res[0].tolist() == [0.0, 7.0]
             assert res[1].tolist() == [math.inf, 7.0 if const else math.inf], (f, s)
+
+
+def test_without_objectives_no_rays_are_computed_as_documented() -> None:
+    """With no objective (p = 0) the decomposition's rays are empty, shape (0, d), even for an unbounded set (the
+    documented shortcut: rays only decide unbounded maxima); with one objective the same set has its two rays."""
+    c0 = np.zeros(2)
+    Cn = np.array([[1.0, 0.0], [0.0, 1.0]])  # the quadrant y >= 0: rays (1, 0) and (0, 1)
+    res = polyhedron_ranges(c0, Cn, np.zeros(0), np.zeros((0, 2)))
+    assert res is not None and res.rays.shape == (0, 2)
+    res1 = polyhedron_ranges(c0, Cn, np.zeros(1), np.array([[1.0, 1.0]]))
+    assert res1 is not None and res1.rays.shape == (2, 2)
+    assert sorted(map(tuple, np.round(res1.rays, 12).tolist())) == [(0.0, 1.0), (1.0, 0.0)]
+
+
+@pytest.mark.parametrize("bad", ["c0", "Cn"])
+@pytest.mark.parametrize("value", [-np.inf, np.inf, np.nan])
+def test_non_finite_constraints_are_refused(bad: str, value: float) -> None:
+    """An infinite or NaN constant or coefficient is an InputError (0 y - inf >= 0 would otherwise pass the
+    relative constant-row test), not a polyhedron."""
+    c0 = np.array([0.0, 1.0])
+    Cn = np.array([[0.0, 0.0], [1.0, 0.0]])
+    if bad == "c0":
+        c0[0] = value
+    else:
+        Cn[1, 1] = value
+    with pytest.raises(InputError, match="must be finite"):
+        polyhedron_ranges(c0, Cn, np.zeros(1), np.array([[1.0, 0.0]]))
