@@ -158,6 +158,11 @@ def mu_breakpoints(state: ContactState, v_c: Array, mu_max: float) -> list[float
 #: ``tol |Wh|_1`` (``tol = 1e-9`` by default): 1e-6 leaves three orders of magnitude between the two.
 SINGULAR_SIGMA = 1e-6
 
+#: Where :func:`breakpoints_complete` evaluates the systems, as fractions of ``mu_max``: the 9 Chebyshev points of
+#: :func:`mu_breakpoints` mapped to ``[0, 1]``. ``det M`` has degree <= 3 in ``mu``, so it vanishes at all of them
+#: only if it vanishes identically.
+_UNIT_NODES = (np.cos(np.pi * (np.arange(9) + 0.5) / 9) + 1.0) / 2.0
+
 
 def breakpoints_complete(state: ContactState, mu_max: float) -> bool:
     """Whether :func:`mu_breakpoints` is complete for ``state`` on ``[0, mu_max]``: every mode assignment with one
@@ -172,9 +177,7 @@ def breakpoints_complete(state: ContactState, mu_max: float) -> bool:
     F = [np.array(g.scalars.v_f) for g in state.contacts]
     Nu = [n / np.linalg.norm(n) for n in N]
     Fu = [f / np.linalg.norm(f) for f in F]
-    deg = 4
-    nodes = np.cos(np.pi * (np.arange(2 * deg + 1) + 0.5) / (2 * deg + 1))
-    mus = float(mu_max) * (nodes + 1.0) / 2.0
+    mus = float(mu_max) * _UNIT_NODES
     for codes in itertools.product(range(4), repeat=K):
         m_vars = sum(2 if c == STICK else 1 if c != SEP else 0 for c in codes)
         if m_vars == 0 or m_vars > 3:
