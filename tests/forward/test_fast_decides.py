@@ -243,7 +243,8 @@ def test_generic_path_states_are_decided_as_the_reference() -> None:
             variants.append(_DuckState(st, scalar_mu=True))
         frictionless = _DuckState(st)
         frictionless.mu = [0.0] * len(st.contacts)
-        got0 = predict_fast(frictionless, v)  # mu = 0 may make a mode system singular: then handed back
+        # mu = 0 may make a mode system singular: then handed back
+        got0 = predict_fast(frictionless, v)  # type: ignore[arg-type]
         if got0 is not None:
             n_frictionless += 1
             assert_same_prediction(got0, _reference(frictionless, v), st, v)
