@@ -177,24 +177,14 @@ def _damping_rows(Bl: Any) -> list[list[float]]:
 
 
 def _contacts(state: ContactState) -> list[tuple[float, float, float, float, float, float, float]]:
-    """Per contact ``(n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu)``: the floats of ``state.N``, ``state.F``."""
-    cs = state.contacts
-    out = []
-    if type(state) is ContactState and all(type(g) is ContactGeometry for g in cs):
-        for g in cs:
-            n, r, rho = g.n, g.r, g.rho
-            if type(n) is np.ndarray and type(r) is np.ndarray and n.shape == (2,) and r.shape == (2,):
-                nx, ny = n.tolist()
-                rx, ry = r.tolist()
-            else:
-                nx, ny, rx, ry = float(n[0]), float(n[1]), float(r[0]), float(r[1])
-            out.append((nx, ny, (nx * ry - ny * rx) / rho, ny, -nx, (nx * rx + ny * ry) / rho, float(g.mu)))
-    else:  # anything else: through the generic properties
-        K = len(cs)
-        N = np.asarray(state.N, dtype=float).reshape(3, K).T.tolist()
-        F = np.asarray(state.F, dtype=float).reshape(3, K).T.tolist()
-        mu = np.asarray(state.mu, dtype=float).reshape(K).tolist()
-        out = [(*N[k], *F[k], mu[k]) for k in range(K)]
+    """Per contact ``(n'_x, n'_y, n'_q, v_f_x, v_f_y, v_f_q, mu)``: the floats of ``state.N``, ``state.F``, read through
+    the generic properties (the path of states or contacts that are not exactly ``ContactState`` /
+    ``ContactGeometry``; :func:`_predict` reads those directly)."""
+    K = len(state.contacts)
+    N = np.asarray(state.N, dtype=float).reshape(3, K).T.tolist()
+    F = np.asarray(state.F, dtype=float).reshape(3, K).T.tolist()
+    mu = np.asarray(state.mu, dtype=float).reshape(K).tolist()
+    out = [(*N[k], *F[k], mu[k]) for k in range(K)]
     for c in out:
         if not math.isfinite(c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6]) or not c[6] >= 0.0:
             raise _Fallback("contact data not finite or mu < 0")
@@ -302,7 +292,8 @@ def _predict_rows(Bl: list[list[float]], cs: list[tuple[float, float, float, flo
     K = len(cs)
     last = _last_damping[0]  # one tuple, read once: safe if several threads call
     if last is not None and Bl == last[0]:
-        _, beta, Wh, wnorm = last
+        # equal in value to the validated float rows (rows of Decimals or float32 too): compute with those
+        Bl, beta, Wh, wnorm = last
     else:
         Bl = _damping_rows(Bl)
         (b00, b01, b02), (_, b11, b12), (_, _, b22) = Bl

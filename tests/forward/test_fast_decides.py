@@ -176,6 +176,25 @@ def test_predict_floats_reads_damping_rows_of_any_real_numbers(monkeypatch: pyte
             assert predict_status_floats(rows, cs, v) == ref.status  # type: ignore[arg-type]
 
 
+def test_damping_rows_equal_to_the_cached_ones_are_read_as_the_cached_floats() -> None:
+    """After a call with float rows, rows of Decimals, Fractions, ints or float32 equal in value to them (the damping
+    cache's hit) give the same prediction, bit for bit, instead of computing with the other number type."""
+    for st, v in _sample(4):
+        cs = [tuple(float(x) for x in row) for row in st.frame_rows.tolist()]
+        Bi = np.round(st.damping * 8.0) + 8.0 * np.eye(3)  # integers: exact in every number type below
+        ref = predict_floats(Bi.tolist(), cs, v)  # type: ignore[arg-type]
+        assert ref is not None
+        for conv in (lambda x: Decimal(int(x)), Fraction, int, np.float32):
+            predict_floats(Bi.tolist(), cs, v)  # type: ignore[arg-type]  # the cache holds the float rows
+            got = predict_floats([[conv(x) for x in r] for r in Bi.tolist()], cs, v)  # type: ignore[arg-type]
+            assert got is not None and got.status == ref.status
+            for s, t in zip(got.solutions, ref.solutions, strict=True):
+                assert s.modes == t.modes
+                np.testing.assert_array_equal(s.v_o, t.v_o)
+                np.testing.assert_array_equal(s.lam_n, t.lam_n)
+                np.testing.assert_array_equal(s.lam_t, t.lam_t)
+
+
 # ---------------------------------------------------------------------------------------------
 # Other ways of passing the same data: the same prediction
 # ---------------------------------------------------------------------------------------------
