@@ -88,6 +88,7 @@ def test_the_mu_interval_of_a_pinched_part_is_sampled_and_holds_where_it_says() 
     ([(math.pi / 2, (0.0, -1.0)), (-math.pi / 2, (0.0, 1.0))], False),   # pinched on one line
     ([(math.pi / 2, (0.0, -1.0)), (-math.pi / 2, (0.3, 1.0))], True),    # off the line
     ([(math.pi / 2, (0.5, -0.5)), (0.0, (-0.5, -0.5))], False),          # box in a corner, wall contact at floor level
+    ([(0.0, (-0.5, -0.5)), (math.pi / 2, (0.5, -0.5))], False),          # ... the contacts in the other order
     ([(math.pi / 2, (0.5, -0.5)), (0.0, (-0.5, -0.3))], True),           # ... raised by 0.2
     ([(math.pi / 2, (0.5, -0.5)), (math.pi / 2, (-0.5, -0.5))], True),   # box on a table
 ])
