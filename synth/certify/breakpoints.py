@@ -84,7 +84,7 @@ def mu_breakpoints(state: ContactState, v_c: Array, mu_max: float) -> list[float
     Returns
     -------
     list of float
-        Sorted, with duplicates (within ``1e-12 mu_max``) merged.
+        Sorted, with duplicates (within ``1e-12 max(1, mu_max)``) merged.
     """
     K = len(state.contacts)
     W = state.W
