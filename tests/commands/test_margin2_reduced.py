@@ -16,6 +16,7 @@ import pytest
 from scipy.optimize import nnls
 
 from synth import load_problem
+from synth._types import Array
 from synth.certify.scenarios import perturb_state, vertex_scenarios
 from synth.commands.controller import Controller
 from synth.commands.qp import tracking
@@ -87,6 +88,19 @@ def _kkt_residual(P: np.ndarray, q: np.ndarray, C: np.ndarray, b: np.ndarray, y:
         mu, _ = nnls(C[act].T, -g, maxiter=1000)
         g = g + C[act].T @ mu
     return float(np.max(r)) / sc, float(np.max(np.abs(g))) / sc
+
+
+def _phase2_free_tau_qp(red: Any, Rv: Array, nr: int, nm: int) -> tuple[Array, Array]:
+    """Phase 2 with a free ``t`` in ``y = (v_c, t)``: its Hessian and its rows ``(Rv | lam_ref on the margin rows)``
+    plus ``-t <= -0.98 tau*``, as the module docstring poses it (weights 1e-9 on ``t`` and the regularization)."""
+    C2 = np.zeros((Rv.shape[0] + 1, 4))
+    C2[:-1, :3] = Rv
+    C2[nr:nr + nm, 3] = red.lam_ref
+    C2[-1, 3] = -1.0
+    P2 = np.zeros((4, 4))
+    P2[:3, :3] = red.hess_v + 1e-9 * red.reg_v
+    P2[3, 3] = 1e-9
+    return P2, C2
 
 
 def _random_frames(rng: np.random.Generator, S: int) -> tuple[np.ndarray, np.ndarray]:
@@ -286,13 +300,7 @@ def test_a_cut_that_empties_a_nominal_force_takes_the_free_tau_phase_and_matches
     np.testing.assert_allclose(x, xf, rtol=0, atol=1e-7 * float(np.max(np.abs(xf))))
     # phase 2 in y = (v_c, t) with t >= 0.98 tau*: (v, max(0.98 tau*, 0)) satisfies its KKT conditions
     Rv, h, nr, nm = red.rows(cut_v, cut_h)
-    C2 = np.zeros((Rv.shape[0] + 1, 4))
-    C2[:-1, :3] = Rv
-    C2[nr:nr + nm, 3] = red.lam_ref
-    C2[-1, 3] = -1.0
-    P2 = np.zeros((4, 4))
-    P2[:3, :3] = red.hess_v + 1e-9 * red.reg_v
-    P2[3, 3] = 1e-9
+    P2, C2 = _phase2_free_tau_qp(red, Rv, nr, nm)
     best = min((_kkt_residual(P2, np.concatenate([red.grad_v, [0.0]]), C2, np.concatenate([h, [-0.98 * tau]]),
                               np.concatenate([v, [t]])) for t in (0.98 * tau, 0.0, tau)), key=lambda r: max(r))
     assert max(best) <= 1e-9, best
@@ -375,13 +383,7 @@ def test_free_tau_phase_on_rows_where_tau_is_positive_is_the_substituted_phase()
     assert y is not None
     np.testing.assert_allclose(y[:3], x[:3], rtol=0, atol=1e-9 * float(np.max(np.abs(x[:3]))))
     assert abs(y[3] - 0.98 * tau) <= 1e-9 * tau
-    C2 = np.zeros((Rv.shape[0] + 1, 4))
-    C2[:-1, :3] = Rv
-    C2[nr:nr + nm, 3] = red.lam_ref
-    C2[-1, 3] = -1.0
-    P2 = np.zeros((4, 4))
-    P2[:3, :3] = red.hess_v + 1e-9 * red.reg_v
-    P2[3, 3] = 1e-9
+    P2, C2 = _phase2_free_tau_qp(red, Rv, nr, nm)
     pr, dr = _kkt_residual(P2, np.concatenate([red.grad_v, [0.0]]), C2, np.concatenate([h, [-0.98 * tau]]), y)
     assert pr <= 1e-11 and dr <= 1e-11, (pr, dr)
 
