@@ -227,13 +227,21 @@ def _scan_breakpoints(lo: float, hi: float, n: int = 2001) -> list[float]:
     return list(np.linspace(lo, hi, n)[1:-1])
 
 
+def _mu_breaks(state: ContactState, v_c: Array) -> tuple[list[float], bool]:
+    """The points where the outcome for ``v_c`` can change along a common ``mu`` in ``[0, MU_MAX]``, and whether they
+    are exact (one or two contacts whose mode systems are regular but at isolated ``mu``, see
+    :func:`synth.certify.breakpoints.breakpoints_complete`) or a scan."""
+    exact = len(state.contacts) <= 2 and breakpoints_complete(state, MU_MAX)
+    return (mu_breakpoints(state, v_c, MU_MAX) if exact else _scan_breakpoints(0.0, MU_MAX)), exact
+
+
 def mu_interval(state: ContactState, v_c: Array, pred: Callable[[ContactState], bool],
-                mu0: float) -> tuple[tuple[float, float], bool]:
+                mu0: float, *, breaks: tuple[list[float], bool] | None = None) -> tuple[tuple[float, float], bool]:
     """Interval of common friction coefficients around ``mu0`` where ``pred(state at mu)`` holds, and whether it is
     exact (breakpoints known: one or two contacts whose mode systems are regular but at isolated ``mu``, see
-    :func:`synth.certify.breakpoints.breakpoints_complete`) or sampled."""
-    exact = len(state.contacts) <= 2 and breakpoints_complete(state, MU_MAX)
-    bps = mu_breakpoints(state, v_c, MU_MAX) if exact else _scan_breakpoints(0.0, MU_MAX)
+    :func:`synth.certify.breakpoints.breakpoints_complete`) or sampled. ``breaks``: :func:`_mu_breaks` of the same
+    state and command, when the caller has them already."""
+    bps, exact = _mu_breaks(state, v_c) if breaks is None else breaks
     iv = interval_around(lambda m: pred(_with_mu(state, m)), min(max(mu0, 0.0), MU_MAX), 0.0, MU_MAX, bps)
     return ((math.nan, math.nan) if iv is None else iv), exact
 
@@ -470,8 +478,10 @@ def margins_from_state(state: ContactState, v_c: Array, modes: tuple[str, ...], 
              if sliding_sense(m) != 0]
     stick = [g.mu * lam_n[k] - abs(lam_t[k]) for k, (g, m) in enumerate(zip(state.contacts, modes, strict=True))
              if sliding_sense(m) == 0]
-    mu_g, exact = mu_interval(state, v_c, lambda st: guaranteed(predict(st, v_c), modes), mu0)
-    mu_e, _ = mu_interval(state, v_c, lambda st: desired_solution(predict(st, v_c), modes) is not None, mu0)
+    breaks = _mu_breaks(state, v_c)  # once for both intervals
+    mu_g, exact = mu_interval(state, v_c, lambda st: guaranteed(predict(st, v_c), modes), mu0, breaks=breaks)
+    mu_e, _ = mu_interval(state, v_c, lambda st: desired_solution(predict(st, v_c), modes) is not None, mu0,
+                          breaks=breaks)
     methods["mu_interval"] = METHODS["mu_interval" if exact else "mu_interval_sampled"]
     if holds:
         zeros = (0.0,) * K

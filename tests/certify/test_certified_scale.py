@@ -928,7 +928,7 @@ def test_the_reported_friction_method_is_the_one_used(monkeypatch: pytest.Monkey
     pr = _corner(_slide())
     cmd = closed_form_command(pr)
     st = contact_state(pr)
-    monkeypatch.setattr(mg, "mu_interval", lambda state, v_c, pred, mu0: ((0.0, mg.MU_MAX), False))
+    monkeypatch.setattr(mg, "mu_interval", lambda state, v_c, pred, mu0, **_: ((0.0, mg.MU_MAX), False))
     m = mg.margins_from_state(st, cmd.v_c, cmd.desired_modes, size=pr.size)
     assert m.methods == _methods("mu_interval_sampled")
     assert m.mu_interval == (0.0, mg.MU_MAX)
