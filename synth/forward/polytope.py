@@ -13,12 +13,19 @@ decomposition ``P = L + conv(V) + cone(R)``:
    singular value at or below ``RANK_RTOL S_max`` span ``L``; an objective with a component along
    ``L`` is unbounded both ways. The rest lives in ``y = Z w``, ``w in R^r``, where ``A = Cn Z``
    has full column rank and ``P' = {w : c0 + A w >= 0}`` is pointed.
-3. *Vertices* ``V``: every ``r``-subset ``I`` of (unit) rows with ``|det A_I| > SUBSET_RTOL``
-   gives ``w = -A_I^{-1} c0_I``, a vertex when ``c0 + A w >= -eps``. ``P`` is empty exactly
-   when there is none (a non-empty pointed polyhedron has a vertex).
+3. *Vertices* ``V``: every ``r``-subset ``I`` of (unit) rows with ``|det A_I|`` above the volume
+   floor (:func:`_volume_floor`) gives ``w = -A_I^{-1} c0_I``, a vertex when ``c0 + A w >= -eps``.
+   ``P`` is empty exactly when there is none (a non-empty pointed polyhedron has a vertex).
 4. *Extreme rays* ``R`` of the recession cone ``{w : A w >= 0}``: every ``(r-1)``-subset of rows
-   spanning a volume above ``SUBSET_RTOL`` gives a line ``t u``; ``+u`` or ``-u`` is a ray when
+   spanning a volume above the floor gives a line ``t u``; ``+u`` or ``-u`` is a ray when
    ``A (+-u) >= -RAY_ATOL``.
+
+The floor is ``SUBSET_RTOL`` scaled down by the product of the largest singular values of ``A``, so
+it is consistent with the rank test of step 2: by Cauchy-Binet the largest ``k``-subset volume is at
+least ``S_1 ... S_k / sqrt(C(m, k))``, above the floor, so a rank the SVD accepts always has subsets
+to build on. (An absolute floor dropped every subset of rows such as (1, 0, 0), (1, 1e-8, 0),
+(1, 0, 1e-8), whose singular values each pass the rank test while their product is 1e-16, and
+reported their non-empty cone empty.)
 
 Then ``max_P f_j = +inf`` if ``objd_j`` has a component along ``L`` or ``objd_j Z . u > 0`` for a
 ray ``u``, else ``max_V f_j`` (a linear function bounded above on a pointed polyhedron attains
@@ -52,7 +59,7 @@ ZERO_RTOL = 1e-13
 #: Singular values of the normalized ``Cn`` below ``RANK_RTOL S_max`` span the lineality space.
 RANK_RTOL = 1e-10
 #: An ``r``-subset of unit rows defines a vertex (or ``r - 1`` rows a ray) only if the volume they
-#: span (``|det|``, at most 1) exceeds this.
+#: span (``|det|``, at most 1) exceeds this, scaled down by the rows' own volume (:func:`_volume_floor`).
 SUBSET_RTOL = 1e-11
 #: Feasibility of a vertex: ``c0_i + A_i w >= -FEAS_RTOL max(1, |c0|_inf, |w|_inf)`` (unit rows).
 FEAS_RTOL = 1e-10
@@ -99,12 +106,13 @@ def _subsets(m: int, r: int) -> NDArray[np.intp]:
     return out
 
 
-def _vertices(A: Array, b: Array) -> Array:
-    """Distinct vertices of the pointed ``{w : b + A w >= 0}`` (``A`` (m, r) unit rows, rank r)."""
+def _vertices(A: Array, b: Array, S: Array | None = None) -> Array:
+    """Distinct vertices of the pointed ``{w : b + A w >= 0}`` (``A`` (m, r) unit rows, rank r; ``S``: lower
+    bounds of its singular values for :func:`_volume_floor`, its own when not given)."""
     m, r = A.shape
     idx = _subsets(m, r)
     As = A[idx]  # (n, r, r), unit rows: |det| <= 1, small only when the rows are nearly dependent
-    keep = np.abs(np.linalg.det(As)) > SUBSET_RTOL
+    keep = np.abs(np.linalg.det(As)) > _volume_floor(_singular(A) if S is None else S, m, r)
     if not np.any(keep):
         return np.zeros((0, r))
     W = np.linalg.solve(As[keep], -b[idx[keep]][:, :, None])[:, :, 0]
@@ -113,8 +121,27 @@ def _vertices(A: Array, b: Array) -> Array:
     return _distinct(W, FEAS_RTOL * np.maximum(1.0, np.max(np.abs(W), axis=1, initial=0.0)))
 
 
-def _rays(A: Array) -> Array:
-    """Unit extreme rays of the pointed cone ``{w : A w >= 0}`` (``A`` (m, r) unit rows, rank r).
+def _singular(A: Array) -> Array:
+    """The singular values of ``A``, largest first."""
+    return np.linalg.svd(A, compute_uv=False)
+
+
+def _volume_floor(S: Array, m: int, k: int) -> float:
+    """The volume a ``k``-subset of ``m`` unit rows with singular values ``S`` must exceed to be used.
+
+    ``SUBSET_RTOL min(1, S_1 ... S_k / sqrt(C(m, k)))``. By
+    Cauchy-Binet the squared volumes of the ``k``-subsets sum to the ``k``-th elementary symmetric
+    function of ``S^2``, at least ``(S_1 ... S_k)^2``; so the largest volume exceeds the floor and a
+    rank the SVD accepted always has a subset to build on (an absolute floor would drop every
+    subset of rank-3 rows whose singular values are each well above ``RANK_RTOL``, their product not).
+    Lower bounds of the singular values give a lower floor, still below the largest volume.
+    """
+    return SUBSET_RTOL * min(1.0, float(np.prod(S[:k])) / math.sqrt(math.comb(m, k)))
+
+
+def _rays(A: Array, S: Array | None = None) -> Array:
+    """Unit extreme rays of the pointed cone ``{w : A w >= 0}`` (``A`` (m, r) unit rows, rank r; ``S`` as for
+    :func:`_vertices`).
 
     An extreme ray spans the null space of ``r - 1`` independent rows: for the rows ``A_J``, the
     generalized cross product ``u_i = (-1)^i det(A_J without column i)`` (``|u|`` is the volume
@@ -128,7 +155,8 @@ def _rays(A: Array) -> Array:
         cols = np.arange(r)
         u = np.stack([(-1.0) ** i * np.linalg.det(AJ[:, :, cols != i]) for i in range(r)], axis=1)
         nu = np.linalg.norm(u, axis=1)
-        u = u[nu > SUBSET_RTOL] / nu[nu > SUBSET_RTOL, None]
+        big = nu > _volume_floor(_singular(A) if S is None else S, m, r - 1)
+        u = u[big] / nu[big, None]
         cand = np.concatenate([u, -u])
     R = cand[np.all(cand @ A.T >= -RAY_ATOL, axis=1)]
     return _distinct(R, np.full(R.shape[0], 1e3 * RAY_ATOL))
@@ -196,10 +224,12 @@ def polyhedron_ranges(c0: Array, Cn: Array, obj0: Array, objd: Array) -> Polyhed
         an = np.linalg.norm(Ar, axis=1)  # 1 up to the dropped singular values
         Ar /= an[:, None]
         br = b / an
-        Vw = _vertices(Ar, br)
+        # S[:r] are the singular values of A Z; dividing its rows by an <= 1 only grows every subset's volume, so
+        # they are lower bounds for Ar's volume floor
+        Vw = _vertices(Ar, br, S[:r])
         if Vw.shape[0] == 0:
             return None
-        Rw = _rays(Ar) if p else np.zeros((0, r))
+        Rw = _rays(Ar, S[:r]) if p else np.zeros((0, r))
     V = Vw @ Z.T  # (n_v, d)
     R = Rw @ Z.T  # (n_r, d)
     lo, hi = obj0.copy(), obj0.copy()

@@ -24,12 +24,15 @@ from synth.forward.polytope import (
     OBJ_ATOL,
     OBJ_RTOL,
     RAY_ATOL,
+    SUBSET_RTOL,
     ZERO_RTOL,
     _distinct,
     _interval,
     _polytope,
     _rays,
     _vertices,
+    _singular,
+    _volume_floor,
     polyhedron_ranges,
 )
 
@@ -307,13 +310,15 @@ def test_distinct_drops_rows_within_tol_of_an_earlier_row() -> None:
     assert _distinct(np.zeros((2, 1)), np.full(2, 1e-10)).shape[0] == 1
 
 
-def test_a_vertex_needs_a_subset_volume_above_subset_rtol() -> None:
-    """_vertices: when no r-subset of (unit, nearly parallel) rows spans a volume above SUBSET_RTOL there is no
-    vertex; with such rows and contradictory constants the polyhedron is reported empty."""
+def test_nearly_parallel_rows_with_contradictory_constants_are_empty() -> None:
+    """_vertices: unit rows so nearly parallel that every r-subset spans a volume of about 1e-16 still build
+    vertices (the floor is relative to the singular values), and with contradictory constants (w_0 >= 1 about,
+    w_0 <= -1) every one of them fails a row: the polyhedron is empty, as HiGHS finds."""
     dl = 1e-8
     A = np.array([[1, 0, 0], [1, dl, 0], [1, 0, dl], [-1, 0, 0]], dtype=float)
     A /= np.linalg.norm(A, axis=1)[:, None]
-    b = np.array([-1.0, -1.0, -1.0, -1.0])  # w_0 >= 1 (about) and w_0 <= -1
+    b = np.array([-1.0, -1.0, -1.0, -1.0])
+    assert _volume_floor(_singular(A), 4, 3) < 1e-17
     W = _vertices(A, b)
     assert W.shape == (0, 3)
     assert polyhedron_ranges(b, A, np.zeros(1), np.array([[1.0, 0.0, 0.0]])) is None
@@ -325,13 +330,18 @@ def test_a_vertex_needs_a_subset_volume_above_subset_rtol() -> None:
 Q_EXACT, S_EXACT = 8.403173735402453e-12, 5.420947442342747e-12
 
 
-def test_a_ray_needs_a_subset_volume_above_subset_rtol() -> None:
-    """_rays: the pair of rows spanning a volume exactly SUBSET_RTOL gives no ray; at twice that volume its
-    null direction is a (unit) ray of the cone; every ray returned is unit and in the cone."""
-    for f, found in ((1.0, False), (2.0, True)):
-        q, s = f * Q_EXACT, f * S_EXACT
+def test_a_ray_needs_a_subset_volume_above_the_volume_floor() -> None:
+    """_rays: the pair of rows spanning a volume 0.9 times the (r - 1)-subset floor gives no ray; at 1.1 times it
+    its null direction is a (unit) ray of the cone; every ray returned is unit and in the cone. The floor here is
+    below SUBSET_RTOL (the product of the two largest singular values is below sqrt(C(3, 2)))."""
+    u0 = np.array([0.0, -S_EXACT, Q_EXACT]) / math.hypot(Q_EXACT, S_EXACT)
+    floor = _volume_floor(_singular(np.array([[1.0, 0.0, 0.0], [1.0, Q_EXACT, S_EXACT], u0])), 3, 2)
+    assert 0.5 * SUBSET_RTOL < floor < SUBSET_RTOL
+    for f, found in ((0.9, False), (1.1, True)):
+        q, s = f * floor / SUBSET_RTOL * Q_EXACT, f * floor / SUBSET_RTOL * S_EXACT
         u = np.array([0.0, -s, q]) / math.hypot(q, s)
         A = np.array([[1.0, 0.0, 0.0], [1.0, q, s], u])
+        assert math.isclose(_volume_floor(_singular(A), 3, 2), floor, rel_tol=1e-9)
         R = _rays(A)
         assert np.allclose(np.linalg.norm(R, axis=1), 1.0) and np.all(R @ A.T >= -RAY_ATOL)
         assert bool(np.any(np.max(np.abs(R - u), axis=1) <= 1e-6)) == found, (f, R)
