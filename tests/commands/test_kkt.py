@@ -69,8 +69,10 @@ def test_zero_right_hand_side_is_the_default():
     assert kkt_arrays(P, Q, C, None, 2, x, None)[0] == pytest.approx(0.25)
 
 
-# scale of the acceptance test: max(1, scale, |x|_inf) = 5 here, from the most negative entry of x
+# scale of the acceptance test: max(1, scale, |x|_inf) = 5 here, from the most negative entry of x; the primal
+# residual's own scale max(1, pscale) is 5 too
 SCALE_ARGS = {"scale": 2.0, "xl": [-5.0, 1.0, 3.0]}
+PSCALE = 5.0
 TOL = 1e-6
 
 
@@ -85,31 +87,41 @@ TOL = 1e-6
     ((0.0, 0.0, -1.01 * 250 * TOL), False),
 ])
 def test_kkt_acceptance_on_both_sides_of_its_threshold(res, ok):
-    """A solution is accepted when primal <= tol s, dual <= 10 tol s and |gap| <= 10 tol s^2, with
+    """A solution is accepted when primal <= tol max(1, pscale), dual <= 10 tol s and |gap| <= 10 tol s^2, with
     s = max(1, scale, |x|_inf); just past any of them it is a SolverError naming the residuals."""
     if ok:
-        info = checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None)
+        info = checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None, pscale=PSCALE)
         assert (info.name, info.status, info.primal_residual, info.dual_residual, info.duality_gap,
                 info.solve_time, info.iterations) == ("daqp", "optimal", *res, 0.5, 7)
     else:
         with pytest.raises(SolverError, match=r"inaccurate solution: .*tolerance 1e-06 x 5\b"):
-            checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None)
+            checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None, pscale=PSCALE)
 
 
 @pytest.mark.parametrize(("scale", "xl", "s"), [(0.1, [0.2, -0.3], 1.0), (4.0, [0.2, -0.3], 4.0),
                                                   (0.1, [6.0, -0.3], 6.0), (0.1, [0.2, -7.0], 7.0)])
-def test_kkt_scale_is_the_largest_of_one_the_problem_and_the_solution(scale, xl, s):
-    """The residuals are judged against max(1, scale, max x, -min x)."""
-    checked("x", (0.99 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None)
+def test_kkt_dual_scale_is_the_largest_of_one_the_problem_and_the_solution(scale, xl, s):
+    """The dual residual is judged against max(1, scale, max x, -min x) (10 tol times it)."""
+    checked("x", (0.0, 0.99 * 10 * TOL * s, 0.0), scale, xl, 0.0, None, TOL, None, pscale=0.0)
     with pytest.raises(SolverError):
-        checked("x", (1.01 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None)
+        checked("x", (0.0, 1.01 * 10 * TOL * s, 0.0), scale, xl, 0.0, None, TOL, None, pscale=0.0)
+
+
+@pytest.mark.parametrize(("pscale", "s"), [(0.0, 1.0), (0.5, 1.0), (3.0, 3.0)])
+def test_kkt_primal_scale_is_the_constraints_own_not_the_cost(pscale, s):
+    """The primal residual is judged against max(1, pscale) alone: neither a huge cost scale (|q| = 3e12) nor a
+    large solution entry widens it."""
+    for scale, xl in ((3e12, [0.5, -0.5]), (0.1, [40.0, -0.3])):
+        checked("x", (0.99 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None, pscale=pscale)
+        with pytest.raises(SolverError):
+            checked("x", (1.01 * TOL * s, 0.0, 0.0), scale, xl, 0.0, None, TOL, None, pscale=pscale)
 
 
 @pytest.mark.parametrize("res", [(5 * TOL, 0.0, 0.0), (0.0, 50 * TOL, 0.0), (0.0, 0.0, 250 * TOL),
                                  (0.0, 0.0, -250 * TOL)])
 def test_kkt_residual_exactly_at_its_threshold_is_accepted(res):
     """The acceptance bounds are inclusive: a residual equal to its bound (tol s, 10 tol s, 10 tol s^2) passes."""
-    info = checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None)
+    info = checked("daqp", res, SCALE_ARGS["scale"], SCALE_ARGS["xl"], 0.5, 7, TOL, None, pscale=PSCALE)
     assert info.status == "optimal"
 
 
@@ -117,7 +129,7 @@ def test_rejected_solution_names_its_backend_and_keeps_the_problem():
     """The SolverError of an inaccurate solution carries the backend's name and the problem data it was given."""
     problem = {"P": P, "q": Q}
     with pytest.raises(SolverError) as exc:
-        checked("osqp", (1.0, 0.0, 0.0), 1.0, [0.0], 0.0, None, TOL, problem)
+        checked("osqp", (1.0, 0.0, 0.0), 1.0, [0.0], 0.0, None, TOL, problem, pscale=1.0)
     assert exc.value.solver == "osqp"
     assert exc.value.problem is problem
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from synth.commands.qp.build import CommandQP
-from synth.commands.qp.kkt import _MANY_ROWS, checked, kkt_arrays, kkt_residuals
+from synth.commands.qp.kkt import _MANY_ROWS, checked, kkt_arrays, kkt_residuals, primal_scale
 from synth.errors import SolverError
 
 TOL = 1e-6
@@ -138,7 +138,8 @@ def test_the_analytic_optimum_has_zero_residuals_and_is_accepted(qp: BoxQP) -> N
     assert kkt_arrays(qp.P, qp.q, qp.C, qp.bu, qp.mi, qp.x, qp.lam, qp.PCq) == pytest.approx(res, abs=1e-14)
     assert kkt_residuals(qp.command_qp(), qp.x, qp.lam) == pytest.approx(res, abs=1e-14)
     assert kkt_residuals(qp.command_qp(), qp.x, None) == (0.0, 0.0, 0.0)
-    info = checked("t", res, qp.command_qp().scale, qp.x.tolist(), 0.0, None, TOL, None)
+    info = checked("t", res, qp.command_qp().scale, qp.x.tolist(), 0.0, None, TOL, None,
+                   pscale=primal_scale(qp.C, qp.bu, qp.x.tolist()))
     assert info.status == "optimal"
 
 
@@ -205,7 +206,8 @@ def test_dual_residual_and_gap_of_a_point_and_multipliers_off_the_optimum(qp: Bo
 def _accepts(qp: BoxQP, x: np.ndarray, lam: np.ndarray | None) -> bool:
     res = kkt_arrays(qp.P, qp.q, qp.C, qp.bu, qp.mi, x, lam)
     try:
-        checked("t", res, qp.command_qp().scale, x.tolist(), 0.0, None, TOL, None)
+        checked("t", res, qp.command_qp().scale, x.tolist(), 0.0, None, TOL, None,
+                pscale=primal_scale(qp.C, qp.bu, x.tolist()))
     except SolverError:
         return False
     return True
@@ -218,12 +220,15 @@ def test_a_point_pushed_past_an_active_bound_is_accepted_within_tolerance_only(
         qp: BoxQP, with_multipliers: bool, factor: float, ok: bool) -> None:
     """Moving x_0 past its active upper bound by d violates it by d (primal residual d; with the optimum's
     multipliers the dual residual is p_0 d = d and the gap d^2, both far inside their bounds): accepted for
-    d = tol s / 2, refused for d = 2 tol s (s = max(1, |q|, |h|, |x|)); without multipliers only x is judged."""
+    d = tol s_p / 2, refused for d = 2 tol s_p (s_p = max(1, |[h; b]|, |C|_max |x|), the primal scale); without
+    multipliers only x is judged."""
     s = qp.sc(qp.x)
-    d = factor * TOL * s
+    ps = max(1.0, primal_scale(qp.C, qp.bu, qp.x.tolist()))  # the primal residual's own scale
+    d = factor * TOL * ps
     x = qp.x.copy()
     x[0] += d
     assert qp.sc(x) == s == 3.0
+    assert max(1.0, primal_scale(qp.C, qp.bu, x.tolist())) == pytest.approx(ps, rel=1e-9)
     assert _primal_by_definition(qp, x) == pytest.approx(d, rel=1e-9)
     assert _dual_by_definition(qp, x, qp.lam) == pytest.approx(d, rel=1e-9)
     assert _accepts(qp, x, qp.lam if with_multipliers else None) is ok
@@ -278,6 +283,6 @@ def test_a_solution_with_a_non_finite_component_is_never_accepted(bad: float) ->
         res = kkt_arrays(np.eye(3), np.zeros(3), np.eye(3), None, 3, np.array(x), None)
     assert res[1:] == (0.0, 0.0)
     with pytest.raises(SolverError, match="non-finite solution"):
-        checked("t", res, 1.0, x, 0.0, None, TOL, None)
-    info = checked("t", (0.0, 0.0, 0.0), 1.0, [0.5, 0.0, -0.25], 0.0, None, TOL, None)
+        checked("t", res, 1.0, x, 0.0, None, TOL, None, pscale=1.0)
+    info = checked("t", (0.0, 0.0, 0.0), 1.0, [0.5, 0.0, -0.25], 0.0, None, TOL, None, pscale=1.0)
     assert info.status == "optimal"

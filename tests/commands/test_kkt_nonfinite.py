@@ -17,9 +17,9 @@ def test_a_refused_non_finite_solution_names_its_backend_and_carries_its_problem
     QP that was solved (the same attributes as an inaccurate solution's error)."""
     problem = object()
     with pytest.raises(SolverError) as exc:
-        checked("daqp", (0.0, 0.0, 0.0), 1.0, [1.0, bad], 0.0, None, 1e-9, problem)
+        checked("daqp", (0.0, 0.0, 0.0), 1.0, [1.0, bad], 0.0, None, 1e-9, problem, pscale=1.0)
     assert exc.value.solver == "daqp" and exc.value.problem is problem
     assert exc.value.status.startswith("non-finite solution x = [1.0, ") and str(bad) in exc.value.status
     with pytest.raises(SolverError) as inexact:
-        checked("daqp", (1.0, 0.0, 0.0), 1.0, [1.0, 2.0], 0.0, None, 1e-9, problem)
+        checked("daqp", (1.0, 0.0, 0.0), 1.0, [1.0, 2.0], 0.0, None, 1e-9, problem, pscale=1.0)
     assert inexact.value.solver == "daqp" and inexact.value.problem is problem

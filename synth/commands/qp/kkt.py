@@ -2,8 +2,10 @@
 
 For ``min 1/2 x'Px + q'x`` s.t. ``G x <= h``, ``A x = b`` with multipliers ``lam`` of the stacked rows
 ``C = [G; A]``: the primal residual ``max(0, Gx - h, |Ax - b|)``, the dual residual ``|Px + q + C' lam|_inf``
-and the duality gap; :func:`checked` accepts a solution whose residuals are within ``tol`` of the problem's
-scale ``max(1, |q|_inf, |h|_inf, |x|_inf)``.
+and the duality gap; :func:`checked` accepts a solution whose primal residual is within ``tol`` of the
+constraints' own scale ``max(1, |[h; b]|_inf, |C|_max |x|_inf)`` (:func:`primal_scale`: the size of the terms
+of ``Cx - [h; b]``) and whose dual residual and gap are within ``tol`` of ``max(1, |q|_inf, |h|_inf, |x|_inf)``.
+Judging the primal residual by ``|q|`` would let a large cost (``P = 3e12 I``) excuse a violated row.
 """
 
 from __future__ import annotations
@@ -20,19 +22,28 @@ from synth.commands.result import SolverInfo
 from synth.errors import SolverError
 
 
+def primal_scale(C: Array, rhs: Array, xl: list[float]) -> float:
+    """``max(|rhs|_inf, |C|_max |x|_inf)``: the size of the terms of the residual ``C x - rhs`` (``xl``: ``x``
+    as a list), the scale :func:`checked` judges the primal residual against."""
+    xm = max(max(xl, default=0.0), -min(xl, default=0.0))
+    return max(float(np.abs(rhs).max(initial=0.0)), float(np.abs(C).max(initial=0.0)) * xm)
+
+
 def checked(name: str, res: tuple[float, float, float], scale: float, xl: list[float], dt: float,
-            iters: int | None, tol: float, problem: Any) -> SolverInfo:
-    """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``,
-    relative to ``max(1, scale, |x|_inf)`` (``xl``: the solution as a list); a SolverError (with
-    ``problem`` attached) if they do not, or if a component of the solution is not finite (``max(0, ...)`` and the
-    scale would let a NaN or an infinite ``x`` pass)."""
+            iters: int | None, tol: float, problem: Any, *, pscale: float) -> SolverInfo:
+    """The SolverInfo of an optimal solve whose KKT residuals ``res = (primal, dual, gap)`` pass ``tol``: the
+    primal one relative to ``max(1, pscale)`` (:func:`primal_scale`), the others relative to
+    ``max(1, scale, |x|_inf)`` (``xl``: the solution as a list); a SolverError (with ``problem`` attached) if
+    they do not, or if a component of the solution is not finite (``max(0, ...)`` and the scale would let a NaN
+    or an infinite ``x`` pass)."""
     pr, dr, gap = res
     if not all(map(math.isfinite, xl)):
         raise SolverError(name, f"non-finite solution x = {xl}", problem)
     sc = max(1.0, scale, max(xl), -min(xl))
-    if not (pr <= tol * sc and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
+    if not (pr <= tol * max(1.0, pscale) and dr <= tol * sc * 10 and abs(gap) <= tol * sc * sc * 10):
         raise SolverError(name, f"inaccurate solution: primal residual {pr:.3g}, dual residual {dr:.3g}, "
-                          f"duality gap {gap:.3g} (tolerance {tol:g} x {sc:.3g})", problem)
+                          f"duality gap {gap:.3g} (tolerance {tol:g} x {max(1.0, pscale):.3g} for the primal residual, "
+                          f"x {sc:.3g} for the others)", problem)
     return SolverInfo(name, "optimal", pr, dr, gap, dt, iters)
 
 

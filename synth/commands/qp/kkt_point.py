@@ -178,8 +178,11 @@ def kkt_point(gs: tuple[ContactScalars, ...], modes: tuple[str, ...], vt: Vec3, 
     dr = max(dr, abs(g0), abs(g1), abs(g2))
     scale = max(qmax, 2.0 * abs(vt0), 2.0 * abs(vt1), 2.0 * abs(vt2))  # |q|_inf
     y = [o0, o1, o2, *tg]
+    # the rows' largest coefficient (E's entries; 1 and mu in a friction row) times |y|_inf
+    cmax = max([abs(c) for e in E for c in e] + ([1.0, *sticks_mu.values()] if sticks_mu else []))
+    pscale = cmax * max(max(y), -min(y))
     try:
-        info = checked(NAME, (pr, dr, gap), scale, y, time.perf_counter() - t_start, 1, tol, None)
+        info = checked(NAME, (pr, dr, gap), scale, y, time.perf_counter() - t_start, 1, tol, None, pscale=pscale)
     except SolverError:
         return None
     return y, WG, tg, info
@@ -264,8 +267,10 @@ def _sliding(gs: tuple[ContactScalars, ...], modes: tuple[str, ...], vt: Vec3, p
             qmax = c * t
     gap += o0 * g0 + o1 * g1 + o2 * g2
     y = [o0, o1, o2, *tg]
+    cmax = max(abs(a0), abs(a1), abs(a2)) if K == 1 else max(abs(a0), abs(a1), abs(a2), abs(b0), abs(b1), abs(b2))
+    pscale = cmax * max(max(y), -min(y))  # the rows n'_k . v_o = 0: their largest coefficient times |y|_inf
     try:
-        info = checked(NAME, (pr, dr, gap), qmax, y, time.perf_counter() - t_start, 1, tol, None)
+        info = checked(NAME, (pr, dr, gap), qmax, y, time.perf_counter() - t_start, 1, tol, None, pscale=pscale)
     except SolverError:
         return None
     return y, WG, tg, info

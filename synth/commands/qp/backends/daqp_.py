@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from synth._types import Array
 from synth.commands.qp.build import CommandQP
-from synth.commands.qp.kkt import checked, kkt_arrays
+from synth.commands.qp.kkt import checked, kkt_arrays, primal_scale
 from synth.commands.result import SolverInfo
 from synth.errors import SolverError
 
@@ -56,7 +56,8 @@ def solve_stacked(P: Array, q: Array, C: Array, bu: Array, bl: Array, sense: NDA
         raise SolverError("daqp", f"exit flag {flag}: {_DAQP_FAILURES.get(flag, 'unknown failure')}", problem)
     xl = x.tolist()
     res = kkt_arrays(P, q, C, None if zero_rhs else bu, mi, x, out["lam"], PCq)
-    return x, xl, checked("daqp", res, scale, xl, dt, out["iterations"], tol, problem)
+    return x, xl, checked("daqp", res, scale, xl, dt, out["iterations"], tol, problem,
+                          pscale=primal_scale(C, bu, xl))
 
 
 #: daqp's exit flags below zero (daqp's ``api.h``); -1 (infeasible) is an answer, the others are failures.

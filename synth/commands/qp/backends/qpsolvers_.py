@@ -14,7 +14,7 @@ import numpy as np
 
 from synth._types import Array
 from synth.commands.qp.build import CommandQP
-from synth.commands.qp.kkt import checked, kkt_residuals
+from synth.commands.qp.kkt import checked, kkt_residuals, primal_scale
 from synth.commands.result import SolverInfo
 from synth.errors import SolverError
 
@@ -40,7 +40,10 @@ def solve(qp: CommandQP, tol: float, name: str) -> tuple[Array | None, SolverInf
     dt = time.perf_counter() - t0
     if x is None:
         return None, SolverInfo(name, "infeasible", float("nan"), float("nan"), float("nan"), dt, iters)
-    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, x.tolist(), dt, iters, tol, qp)
+    xl = x.tolist()
+    C, bu, _, _ = qp.stacked
+    return x, checked(name, kkt_residuals(qp, x, lam), qp.scale, xl, dt, iters, tol, qp,
+                      pscale=primal_scale(C, bu, xl))
 
 
 def _solve_qpsolvers(qp: CommandQP, name: str) -> tuple[Array | None, Array | None, int | None]:
