@@ -148,7 +148,10 @@ def _command(v_c: Any) -> tuple[float, float, float]:
 def _damping(state: ContactState) -> list[list[float]]:
     B = state.damping
     if type(B) is not np.ndarray or B.shape != (3, 3) or B.dtype.kind not in "fi":
-        B = np.asarray(B, dtype=float)
+        try:
+            B = np.asarray(B, dtype=float)
+        except (TypeError, ValueError):
+            raise _Fallback("damping is not an array of numbers") from None
         if B.shape != (3, 3):
             raise _Fallback("damping is not 3x3")
     return _damping_rows(B.tolist())
@@ -181,9 +184,12 @@ def _contacts(state: ContactState) -> list[tuple[float, float, float, float, flo
     the generic properties (the path of states or contacts that are not exactly ``ContactState`` /
     ``ContactGeometry``; :func:`_predict` reads those directly)."""
     K = len(state.contacts)
-    N = np.asarray(state.N, dtype=float).reshape(3, K).T.tolist()
-    F = np.asarray(state.F, dtype=float).reshape(3, K).T.tolist()
-    mu = np.asarray(state.mu, dtype=float).reshape(K).tolist()
+    try:
+        N = np.asarray(state.N, dtype=float).reshape(3, K).T.tolist()
+        F = np.asarray(state.F, dtype=float).reshape(3, K).T.tolist()
+        mu = np.asarray(state.mu, dtype=float).reshape(K).tolist()
+    except (TypeError, ValueError):
+        raise _Fallback("contact data are not numbers") from None
     out = [(*N[k], *F[k], mu[k]) for k in range(K)]
     for c in out:
         if not math.isfinite(c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6]) or not c[6] >= 0.0:
@@ -247,7 +253,10 @@ def _predict(state: ContactState, v_c: Any, tol: Any) -> Prediction:
                 nx, ny, rx, ry = float(n[0]), float(n[1]), float(r[0]), float(r[1])
             rho, mu = g.rho, g.mu
             if type(mu) is not float:
-                mu = float(mu)
+                try:
+                    mu = float(mu)
+                except (TypeError, ValueError):
+                    raise _Fallback("mu is not a number") from None
             cs.append((nx, ny, (nx * ry - ny * rx) / rho, ny, -nx, (nx * rx + ny * ry) / rho, mu))
         else:
             cs.append(_contacts(state)[len(cs)])

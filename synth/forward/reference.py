@@ -54,7 +54,7 @@ class ForwardModel:
     ------
     InputError
         More than four contacts, a damping matrix that is not 3x3 finite symmetric positive
-        definite, or non-finite contact data.
+        definite, or contact data that are not finite numbers (e.g. ``mu = None``).
     """
 
     #: The statically indeterminate assignments whose force families :meth:`_prepared_family` prepares on demand.
@@ -65,7 +65,10 @@ class ForwardModel:
         K = len(state.contacts)
         if K > MAX_CONTACTS:
             raise InputError(f"the forward model handles at most {MAX_CONTACTS} contacts, this state has {K}")
-        B = np.asarray(state.damping, dtype=float)
+        try:
+            B = np.asarray(state.damping, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"the damping matrix must be a 3x3 array of numbers, got {state.damping!r}") from exc
         defect = damping_defect(B)
         if defect is not None:
             raise InputError(f"the damping matrix {defect}; B must be symmetric positive definite, got "
@@ -76,9 +79,12 @@ class ForwardModel:
         self._Bl = Bl
         self.beta = beta = max(Bl[0][0], Bl[1][1], Bl[2][2])
         self.Bh = Bh = B / beta
-        N = np.asarray(state.N, dtype=float).reshape(3, K)
-        F = np.asarray(state.F, dtype=float).reshape(3, K)
-        mu = np.asarray(state.mu, dtype=float).reshape(K)
+        try:
+            N = np.asarray(state.N, dtype=float).reshape(3, K)
+            F = np.asarray(state.F, dtype=float).reshape(3, K)
+            mu = np.asarray(state.mu, dtype=float).reshape(K)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"the contact data (n', v_f, mu) of each contact must be numbers: {exc}") from exc
         if not (np.all(np.isfinite(N)) and np.all(np.isfinite(F)) and np.all(np.isfinite(mu))):
             raise InputError("the contact data (n', v_f, mu) must be finite")
         if np.any(mu < 0):

@@ -42,7 +42,7 @@ from synth.commands.qp.backends import stacked
 from synth.commands.result import SolverInfo
 from synth.geometry.desired import SLIDING_SENSE
 
-#: Below this ``|det(N_s W D_s)| / (|N_s W D_s|_F^2)`` the elimination is not trusted (the full QP is solved).
+#: At or below this ``|det(N_s W D_s)| / |N_s W D_s|_F^2`` the elimination is not trusted (the full QP is solved).
 RCOND_MIN = 1e-8
 
 
