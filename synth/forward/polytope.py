@@ -36,7 +36,7 @@ its finite end, the rule of the one-parameter case of :func:`synth.forward._poly
 The work is ``C(m, r)`` small LU solves and ``r C(m, r - 1)`` small determinants, batched: for
 the forward model's polyhedra (``m <= 18``, ``r <= 5``) a few thousand at most, about a
 millisecond. Tolerances are relative to the problem's scale: in normalized rows,
-``eps = FEAS_RTOL max(1, |c0|_inf, |w|_inf)``.
+row by row, ``eps_i = FEAS_RTOL max(1, |c0_i|, sum_j |A_ij w_j|)``.
 """
 
 from __future__ import annotations
@@ -61,7 +61,8 @@ RANK_RTOL = 1e-10
 #: An ``r``-subset of unit rows defines a vertex (or ``r - 1`` rows a ray) only if the volume they
 #: span (``|det|``, at most 1) exceeds this, scaled down by the rows' own volume (:func:`_volume_floor`).
 SUBSET_RTOL = 1e-11
-#: Feasibility of a vertex: ``c0_i + A_i w >= -FEAS_RTOL max(1, |c0|_inf, |w|_inf)`` (unit rows).
+#: Feasibility of a vertex: ``c0_i + A_i w >= -FEAS_RTOL max(1, |c0_i|, sum_j |A_ij w_j|)`` (unit rows, each judged
+#: by the size of its own terms).
 FEAS_RTOL = 1e-10
 #: A unit direction ``u`` is a recession direction when ``A u >= -RAY_ATOL`` (unit rows).
 RAY_ATOL = 1e-11
@@ -116,8 +117,11 @@ def _vertices(A: Array, b: Array, S: Array | None = None) -> Array:
     if not np.any(keep):
         return np.zeros((0, r))
     W = np.linalg.solve(As[keep], -b[idx[keep]][:, :, None])[:, :, 0]
-    scale = np.maximum(max(1.0, float(np.max(np.abs(b), initial=0.0))), np.max(np.abs(W), axis=1))
-    W = W[np.all(b[None, :] + W @ A.T >= -FEAS_RTOL * scale[:, None], axis=1)]
+    # each row judged by the size of its own terms, max(1, |b_i|, sum_j |A_ij w_j|): one nearly constant row
+    # (|Cn_i| ~ 1e-11, so |b_i| ~ 1e11) must not widen the others' tolerance, nor a vertex far along a direction
+    # a row does not see
+    scale = np.maximum(np.maximum(1.0, np.abs(b))[None, :], np.abs(W) @ np.abs(A).T)  # (n, m)
+    W = W[np.all(b[None, :] + W @ A.T >= -FEAS_RTOL * scale, axis=1)]
     return _distinct(W, FEAS_RTOL * np.maximum(1.0, np.max(np.abs(W), axis=1, initial=0.0)))
 
 
