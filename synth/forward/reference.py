@@ -136,6 +136,7 @@ class ForwardModel:
         singular = np.zeros(nm, dtype=bool)
         vunique = np.ones(nm, dtype=bool)
         bad = np.flatnonzero(~ok)
+        from_rows: dict[int, tuple[Array, Array]] = {}
         if bad.size:
             # one batched SVD (LAPACK's routine on each matrix in turn: the same factors as one call per matrix)
             Us, Ss, Vts = np.linalg.svd(M[bad])
@@ -153,7 +154,10 @@ class ForwardModel:
             for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
                 if r < D:
                     self.null[i] = Vt[r:].T
+            from_rows = self._rank_from_rows(bad, ranks, codes, used, Rall, Wh, VEL, singular, vunique)
         Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
+        for i, (Qi, _) in from_rows.items():
+            Q[i] = Qi
         # Forces from the normalized variables: lam_n_k = z_2k / |c_2k|, lam_t_k = z_2k+1 / |v_f_k|
         # (sticking) or sgn mu lam_n_k (sliding).
         inv_c = 1.0 / cnorm[colidx]
@@ -172,6 +176,8 @@ class ForwardModel:
         X[:, 0, 0] += 1.0
         X[:, 1, 1] += 1.0
         X[:, 2, 2] += 1.0
+        for i, (_, Vi) in from_rows.items():
+            X[i, :3] = Vi  # the velocity map from the rows' space alone (no division by their singular values)
         nl = 3 + 2 * K
         A = np.zeros((3 + 2 * K + 3 + 4 * K + 7 * K, nl))
         A[:nl, :nl] = np.eye(nl)  # v_o, lam
@@ -200,6 +206,50 @@ class ForwardModel:
         # first needed (:meth:`_prepared_family`).
         self.fam: dict[int, tuple[Array, Array, Array]] = {}
         self._lazy_fam = frozenset(j for j in self.null if vunique[j])
+
+    def _rank_from_rows(self, bad: Array, ranks: Array, codes: Array, used: Array, Rall: Array, Wh: Array,
+                        VEL: Array, singular: Array, vunique: Array) -> dict[int, tuple[Array, Array]]:
+        """The singular assignments of separating and sticking contacts only, judged on their rows: their maps
+        ``(Q, V)`` (``z = Q vh``, ``v_o = V vh``) by assignment, with their null spaces and flags set here.
+
+        For them the used block of ``M`` is ``R_u Wh R_u^T`` (a sticking contact's force columns are its constraint
+        rows), whose singular values are those of ``Wh^(1/2) R_u^T`` squared: rows ``e`` from dependent (two contact
+        points ``e`` apart) give ``e^2`` in ``M``, below ``tol w`` already for ``e < sqrt(tol)``, and the wedged
+        solution (both contacts sticking, forces ``~ |B v_c| / e``) was lost. Here the rank is that of the unit rows
+        ``R_u = U S V^T`` (singular values above ``tol S_1``; never below ``M``'s), and the map is built from the
+        factors, ``Q_u = -M^+ R_u = -U_r S_r^-1 (V_r^T Wh V_r)^-1 V_r^T``: one division by ``S_r``, not
+        the two of an explicit ``M^+``; and the velocity ``v_o = vh + Wh R_u^T Q_u vh`` from the rows' space alone,
+        ``V = I - Wh V_r (V_r^T Wh V_r)^-1 V_r^T`` (the ``Wh``-orthogonal projection onto ``R_u``'s null space, zero
+        for rank 3), where the product would cancel terms of size ``1 / S_r``. The null space is ``U``'s remaining
+        columns.
+        """
+        tol, D = self.tol, used.shape[1]
+        sym = np.all((codes == SEP) | (codes == STICK), axis=1)
+        out: dict[int, tuple[Array, Array]] = {}
+        for j, i in enumerate(bad.tolist()):
+            if not sym[i]:
+                continue
+            u = np.flatnonzero(used[i])
+            U, S, Vt = np.linalg.svd(Rall[u])
+            rr = int(np.sum(S > tol * S[0])) if S.size else 0
+            r = rr + D - u.size  # the unused variables are regular (w on the diagonal)
+            if r < int(ranks[j]):  # (cannot happen: rows below tol make M's values below tol^2 w)
+                continue
+            Ur, Vr = U[:, :rr], Vt[:rr].T
+            CV = np.linalg.solve(Vr.T @ Wh @ Vr, Vr.T)  # (V_r^T Wh V_r)^-1 V_r^T
+            Qi = np.zeros((D, 3))
+            Qi[u] = -(Ur / S[:rr]) @ CV
+            out[i] = (Qi, np.eye(3) - Wh @ Vr @ CV)
+            if r == D:
+                singular[i], vunique[i] = False, True
+                self.null.pop(i, None)
+                continue
+            nul = np.zeros((D, D - r))
+            nul[u] = U[:, rr:]
+            self.null[i] = nul
+            vnull = float(np.abs(VEL[i] @ nul).max())
+            vunique[i] = vnull <= GROUP_FACTOR * tol * max(1.0, float(np.abs(VEL[i]).max()))
+        return out
 
     # ---------------------------------------------------------------------------------------
 

@@ -348,18 +348,55 @@ def test_batched_preparation_equals_one_svd_per_singular_assignment() -> None:
     for st in _preparation_states(rng, 9):
         m = ForwardModel(st)
         Q, null, regular, vfam = _one_svd_per_assignment(m)
-        assert np.array_equal(m.Q, Q)
-        assert list(m.null) == list(null) and all(np.array_equal(m.null[j], null[j]) for j in null)
-        assert m.regular == regular and m.vfam == vfam
-        for j in null:
+        codes, used = _tables(m.K)[:2]
+        # assignments of separating and sticking contacts that the batched inverse does not take are judged on their
+        # rows (test_rows_decide_the_rank_of_stick_and_separate_assignments); the regular ones agree to rounding
+        rows = np.all((codes == SEP) | (codes == STICK), axis=1)
+        assert np.array_equal(m.Q[~rows], Q[~rows])
+        both = rows & np.array(regular) & np.array(m.regular)
+        assert np.allclose(m.Q[both], Q[both], rtol=1e-9, atol=1e-9 * max(1.0, float(np.abs(Q[both]).max())))
+        gen = [j for j in null if not rows[j]]
+        assert [j for j in m.null if not rows[j]] == gen and all(np.array_equal(m.null[j], null[j]) for j in gen)
+        assert all(m.regular[j] == regular[j] and m.vfam[j] == vfam[j] for j in np.flatnonzero(~rows).tolist())
+        for j in m.null:
             got = m._prepared_family(j)
-            if vfam[j]:
+            if m.vfam[j]:
                 assert got is None
                 continue
             assert got is not None and all(np.array_equal(a, b) for a, b in zip(got, _eager_family(m, j), strict=True))
             fams += 1
         assert m._prepared_family(-1) is None
     assert fams > 100
+
+
+def test_rows_decide_the_rank_of_stick_and_separate_assignments() -> None:
+    """For an assignment of separating and sticking contacts (``M = R_u Wh R_u^T``) that is not regular: its null
+    space has the dimension the unit rows ``R_u`` leave (singular values at most ``tol S_1``), every null vector is a
+    force that moves nothing (``R_u^T n = 0``), and its velocity map ``I + VEL Q`` satisfies the rows
+    (``R_u v_o = 0`` for every command) and is zero when the rows span R^3; on the same states as above."""
+    rng = np.random.default_rng(31)
+    seen = 0
+    for st in _preparation_states(rng, 9):
+        m = ForwardModel(st)
+        codes, used = _tables(m.K)[:2]
+        Rall = np.empty((2 * m.K, 3))
+        Rall[0::2], Rall[1::2] = m.N.T, m.F.T
+        Rall /= np.linalg.norm(Rall, axis=1)[:, None]
+        for j in np.flatnonzero(np.all((codes == SEP) | (codes == STICK), axis=1)).tolist():
+            if m.regular[j]:
+                continue
+            seen += 1
+            u = np.flatnonzero(used[j])
+            Ru = Rall[u]
+            S = np.linalg.svd(Ru, compute_uv=False)
+            rank = int(np.sum(S > m.tol * S[0]))
+            assert m.null[j].shape[1] == u.size - rank
+            assert np.abs(Ru.T @ m.null[j][u]).max() <= 1e-12
+            V = np.eye(3) + m.VEL[j] @ m.Q[j]
+            assert np.abs(Ru @ V).max() <= 1e-9
+            if rank == 3:
+                assert np.abs(V).max() <= 1e-9
+    assert seen > 50
 
 
 def test_prepared_model_and_cached_predict_agree() -> None:
