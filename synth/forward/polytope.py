@@ -127,7 +127,7 @@ def _vertices(A: Array, b: Array, S: Array | None = None) -> Array:
 
 def _singular(A: Array) -> Array:
     """The singular values of ``A``, largest first."""
-    return np.linalg.svd(A, compute_uv=False)
+    return np.asarray(np.linalg.svd(A, compute_uv=False), dtype=float)
 
 
 def _volume_floor(S: Array, m: int, k: int) -> float:

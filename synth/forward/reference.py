@@ -13,6 +13,7 @@ import weakref
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from synth._types import Array
 from synth.errors import InputError
@@ -207,7 +208,8 @@ class ForwardModel:
         self.fam: dict[int, tuple[Array, Array, Array]] = {}
         self._lazy_fam = frozenset(j for j in self.null if vunique[j])
 
-    def _rank_from_rows(self, bad: Array, ranks: Array, codes: Array, used: Array, Rall: Array, Wh: Array,
+    def _rank_from_rows(self, bad: NDArray[np.intp], ranks: NDArray[np.intp], codes: NDArray[np.int64],
+                        used: NDArray[np.bool_], Rall: Array, Wh: Array,
                         VEL: Array, singular: Array, vunique: Array) -> dict[int, tuple[Array, Array]]:
         """The singular assignments of separating and sticking contacts only, judged on their rows: their maps
         ``(Q, V)`` (``z = Q vh``, ``v_o = V vh``) by assignment, with their null spaces and flags set here.

@@ -30,8 +30,8 @@ from synth.forward.polytope import (
     _interval,
     _polytope,
     _rays,
-    _vertices,
     _singular,
+    _vertices,
     _volume_floor,
     polyhedron_ranges,
 )
