@@ -40,6 +40,11 @@ matrix product and vectorized sign checks. Singular systems are handled exactly:
 * *velocity not unique* (e.g. ``n'^T B^-1 e = 0`` for a sliding contact): the solution family is
   a polytope; its velocity and force ranges are returned (``v_o_range``).
 
+Whether a system is singular is judged at ``tol``: on the singular values of ``M``, except for
+assignments of separating and sticking contacts only, whose ``M = A B^-1 A^T`` squares the rows'
+singular values (two contact points ``e`` apart would show as ``e^2``): those are judged on the rows
+``A`` themselves, so that a wedge of contacts ``1e-7`` apart (forces ``~ |B v_c| / e``) is found.
+
 Solutions are then grouped by velocity (a solution on the boundary between modes is found by
 several assignments; it is reported once), and every contact's label is derived from the values:
 ``lam_n ~ 0`` -> ``separate``; otherwise ``v_f.v_o ~ 0`` -> ``stick``; otherwise ``slide+`` /
