@@ -113,3 +113,21 @@ def test_a_wedge_exists_exactly_when_the_forward_model_reports_it(seed: int) -> 
         judged += 1
         assert has_wedge(synth.predict(st, v), st, v) == yes, (seed, e)
     assert judged >= 5
+
+
+@pytest.mark.parametrize(("b_scale", "l_scale"), [(1e-9, 1.0), (1e9, 1.0), (1.0, 1e-9), (1.0, 1e9), (1e9, 1e-9)])
+def test_the_wedge_is_found_whatever_the_units_of_damping_and_length(b_scale: float, l_scale: float) -> None:
+    """The audit's state with B scaled by 1e-9 .. 1e9 and every length (arms, rho) by 1e-9 .. 1e9: the same
+    outcome (the wedge beside the sliding motion), the sliding velocity scaled as v_c is (unchanged here)."""
+    st, v = the_audit_state()
+    base = synth.predict(st, v)
+    cs = tuple(ContactGeometry(g.type, g.n, g.psi, g.D * l_scale, g.gap * l_scale, np.asarray(g.c) * l_scale,
+                               np.asarray(g.r) * l_scale, g.edge_param, g.edge_length * l_scale, g.rho * l_scale, g.mu)
+               for g in st.contacts)
+    scaled = ContactState(cs, np.asarray(st.damping) * b_scale, st.pose, st.rho * l_scale)
+    pred = synth.predict(scaled, v)
+    assert pred.status == base.status == "ambiguous"
+    assert has_wedge(pred, scaled, v)
+    slide = [s for s in pred.solutions if s.modes == ("slide-", "slide-")]
+    ref = [s for s in base.solutions if s.modes == ("slide-", "slide-")]
+    assert len(slide) == len(ref) == 1 and np.allclose(slide[0].v_o, ref[0].v_o, rtol=1e-6, atol=1e-9)
