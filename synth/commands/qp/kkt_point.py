@@ -44,8 +44,8 @@ from synth.geometry.desired import SLIDING_SENSE
 #: ``SolverInfo.name`` of a nominal QP solved by :func:`kkt_point`.
 NAME = "kkt-point"
 
-#: Smallest pivot of the Cholesky factor of ``E E^T``, relative to its largest diagonal entry, that
-#: :func:`kkt_point` accepts (below: the caller's solver decides).
+#: A squared pivot of the Cholesky factor of ``E E^T`` at or below this times its largest diagonal entry makes
+#: :func:`kkt_point` refuse (the caller's solver decides); only a larger one is accepted.
 PIVOT_REL = 1e-10
 
 _Holder = namedtuple("_Holder", "scalars")
@@ -290,8 +290,8 @@ def _never_pressed(n0: Vec3, n1: Vec3, w0: Vec3, w1: Vec3) -> bool:
 
 def _gram_solve(E: list[Vec3], b: Vec3) -> list[float] | None:
     """``z`` with ``(E E^T) z = E b`` by Cholesky on plain floats (``E``: one to three rows), or None when ``E E^T`` is
-    ill-conditioned (a squared pivot below :data:`PIVOT_REL` of its largest diagonal entry) or ``E`` has more than
-    three rows."""
+    ill-conditioned (a squared pivot at or below :data:`PIVOT_REL` times its largest diagonal entry; for one row, a
+    zero row) or ``E`` has more than three rows."""
     r = len(E)
     if r == 1:
         e = E[0]
@@ -304,10 +304,11 @@ def _gram_solve(E: list[Vec3], b: Vec3) -> list[float] | None:
         a = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
         c = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
         m = e[0] * f[0] + e[1] * f[1] + e[2] * f[2]
-        if not a > 0.0:
+        dmax = a if a > c else c
+        if not a > PIVOT_REL * dmax:  # the first squared pivot (also refuses a = 0)
             return None
         p2 = c - m * m / a  # the second squared pivot
-        if not p2 > PIVOT_REL * (a if a > c else c):
+        if not p2 > PIVOT_REL * dmax:
             return None
         u = e[0] * b[0] + e[1] * b[1] + e[2] * b[2]
         w = f[0] * b[0] + f[1] * b[1] + f[2] * b[2]
