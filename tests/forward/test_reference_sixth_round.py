@@ -14,7 +14,7 @@ from scipy.optimize import linprog
 
 from synth.forward.assignments import _Family
 from synth.forward.reference import ForwardModel
-from synth.forward.results import SEP, SLIDE_NEG, SLIDE_POS, STICK
+from synth.forward.results import GROUP_FACTOR, SEP, SLIDE_NEG, SLIDE_POS, STICK
 from synth.geometry.contact import ContactGeometry
 from synth.geometry.state import ContactState
 from synth.model.problem import Pose
@@ -366,5 +366,174 @@ def test_a_sliding_contact_accepts_a_normal_force_negative_within_tol(depth: flo
     if found:
         assert got is not None
         assert abs(got[0][0] + depth * tol) <= 1e-12
+    else:
+        assert got is None
+
+
+# ---------------------------------------------------------------------------------------------
+# Velocity families
+# ---------------------------------------------------------------------------------------------
+
+
+def lp_assignment(st: ContactState, code: tuple[int, ...], vh: Array) -> tuple[Array, Array] | None | str:
+    """Ranges of ``[v_o, lam_n, lam_t]`` over the solutions of the mode assignment ``code`` for the scaled command
+    ``vh``: ``B_hat (v_o - vh) = N lam_n + F lam_t``, touching contacts at zero normal speed, sticking ones at zero
+    slip, sliding ones slipping in their sense, every force in its cone (separate: none, with a non-negative gap)."""
+    K = len(code)
+    B = np.asarray(st.damping, dtype=float)
+    Bh = B / float(np.max(np.diag(B)))
+    nh, fh = unit_rows(st)
+    eq, ub, bounds = coulomb_rows(st, code, 3)
+    A_eq = [np.hstack([Bh, -st.N, -st.F])]
+    b_eq = [Bh @ vh]
+    for k, ck in enumerate(code):
+        row = np.zeros(3 + 2 * K)
+        row[:3] = nh[:, k]
+        if ck == SEP:
+            ub.append(-row)
+            continue
+        eq.append(row)
+        row = np.zeros(3 + 2 * K)
+        row[:3] = fh[:, k]
+        if ck == STICK:
+            eq.append(row)
+        else:
+            ub.append(-row if ck == SLIDE_POS else row)
+    A = np.vstack(A_eq + [r[None, :] for r in eq])
+    b = np.concatenate(b_eq + [np.zeros(len(eq))])
+    return lp_ranges(A, b, np.array(ub).reshape(len(ub), 3 + 2 * K), np.zeros(len(ub)), bounds)
+
+
+def family_commands(st: ContactState, rng: np.random.Generator) -> Iterator[Array]:
+    """Unit commands: random, tangent to each contact, along each contact's cone edges pushed in, jamming."""
+    B = np.asarray(st.damping, dtype=float)
+    K = st.N.shape[1]
+    out = [rng.normal(size=3), -np.linalg.solve(B, st.N @ rng.uniform(0.1, 1.0, size=K))]
+    for k in range(K):
+        n = st.N[:, k]
+        v = rng.normal(size=3)
+        out.append(v - (n @ v) / (n @ n) * n)
+        out.append(-np.linalg.solve(B, n + rng.choice([-1.0, 1.0]) * st.mu[k] * st.F[:, k]))
+    for v in out:
+        yield v / np.linalg.norm(v)
+
+
+def check_velocity_family(m: ForwardModel, st: ContactState, i: int, vh: Array) -> str:
+    """``_velocity_family(i, vh)`` is the LP's solution set of assignment ``i``: a family with the LP's ranges of
+    velocity and forces and a member of it, or the one velocity when the LP pins it. Returns which, or "unknown"."""
+    code = m._codes[i]
+    K = m.K
+    ref = lp_assignment(st, code, vh)
+    got = m._velocity_family(i, vh)
+    if isinstance(ref, str) or ref is None:
+        return "unknown" if got is None or isinstance(ref, str) else "near"
+    assert got is not None
+    lo, hi = ref
+    if not isinstance(got, _Family):
+        assert np.all(np.isfinite(lo[:3])) and float(np.max(hi[:3] - lo[:3])) <= 1e-6
+        assert np.all(lo[:3] - 1e-6 <= got) and np.all(got <= hi[:3] + 1e-6)
+        return "pinned"
+    assert float(np.max(hi[:3] - lo[:3])) > 1e-6
+    sf = max(1.0, float(np.max(np.abs(np.where(np.isfinite(lo), lo, 0.0)))),
+             float(np.max(np.abs(np.where(np.isfinite(hi), hi, 0.0)))))
+    for a, b in ((got.lo, lo), (got.hi, hi)):
+        f = np.isfinite(b)
+        assert np.array_equal(np.isfinite(a), f)
+        assert np.all(np.abs(a[f] - b[f]) <= 1e-6 * sf), (code, a, b)
+    x = np.concatenate([got.v, got.lam])
+    assert np.all(lo - 1e-6 * sf <= x) and np.all(x <= hi + 1e-6 * sf)
+    assert np.abs(m.Bh @ (got.v - vh) - st.N @ got.lam[:K] - st.F @ got.lam[K:]).max() <= 1e-8 * sf
+    return "family"
+
+
+VFAM_SEEDS = [3, 7, 11, 35]
+
+
+def vfam_checks(m: ForwardModel, st: ContactState, cmds: list[Array]) -> list[tuple[tuple[int, ...], str]]:
+    """Check the velocity families of the assignments whose velocity is not unique and whose tests the commands
+    pass: up to six families of distinct assignments, two pinned velocities, one empty polytope (the LPs are slow)."""
+    picked: dict[str, list[tuple[int, Array]]] = {"family": [], "pinned": [], "none": []}
+    codes: set[tuple[int, ...]] = set()
+    for vh in cmds:
+        Y = m.Big @ vh
+        ok = np.all(Y[:, m.nout:] >= m.thr, axis=1)
+        for i in np.flatnonzero(ok & np.array(m.vfam)).tolist():
+            got = m._velocity_family(i, vh)
+            kind = "family" if isinstance(got, _Family) else "none" if got is None else "pinned"
+            if kind == "family" and m._codes[i] in codes:
+                continue
+            if len(picked[kind]) < {"family": 6, "pinned": 2, "none": 1}[kind]:
+                picked[kind].append((i, vh))
+                codes.add(m._codes[i])
+    return [(m._codes[i], check_velocity_family(m, st, i, vh)) for v in picked.values() for i, vh in v]
+
+
+@pytest.mark.parametrize("seed", VFAM_SEEDS)
+def test_velocity_family_is_the_solution_polytope_of_its_assignment(seed: int) -> None:
+    """For assignments whose velocity is not unique and whose tests a command passes (a box in a channel, four
+    contacts), the velocity family is the LP's set of solutions of that assignment (velocity and force ranges, a
+    member that balances), or its one velocity when the LP pins it."""
+    st = family_state("channel", seed)
+    m = ForwardModel(st)
+    seen = vfam_checks(m, st, list(family_commands(st, np.random.default_rng(seed))))
+    assert sum(k == "family" for _, k in seen) >= 3, seen
+
+
+def test_lever_sliding_family_is_the_solution_polytope_of_its_assignment() -> None:
+    """The lever at ``mu = 10/9`` commanded along the table: its sliding velocities form the LP's segment."""
+    st = lever_state(10 / 9)
+    m = ForwardModel(st)
+    seen = vfam_checks(m, st, [np.array([1.0, 0.0, 0.0]), np.array([0.6, 0.0, 0.0]) + 0.8 * np.array([0, -3, 1]) /
+                               math.sqrt(10)])
+    assert ((SLIDE_POS,), "family") in seen, seen
+
+
+def lever_command(slip: float) -> Array:
+    """A unit command along the lever's table (``n'.v = 0``, ``n' = (0, 1, 3)``) with unit-row slip
+    ``v_f_hat . v = slip`` (``v_f = (1, 0, 3)``): ``t_r = (-3, -3, 1)`` (no slip) plus a little of the slip
+    direction ``(10, -3, 1)``."""
+    t, d = np.array([-3.0, -3.0, 1.0]) / math.sqrt(19), np.array([10.0, -3.0, 1.0])
+    d = d / float(d @ np.array([1.0, 0.0, 3.0]) / math.sqrt(10))  # unit-row slip 1
+    v = t + slip * d
+    for _ in range(3):  # normalize, then restore the slip of the unit vector
+        v = v / np.linalg.norm(v)
+        v = v + (slip - float(v @ np.array([1.0, 0.0, 3.0])) / math.sqrt(10)) * d
+    return v
+
+
+def lever_slide(slip: float) -> tuple[ForwardModel, int, Array]:
+    st = lever_state(10 / 9)
+    m = ForwardModel(st)
+    vh = lever_command(slip)
+    assert abs(float(np.linalg.norm(vh)) - 1.0) <= 1e-12 and abs(float(vh @ st.N[:, 0])) <= 1e-15
+    return m, m._codes.index((SLIDE_POS,)), vh
+
+
+@pytest.mark.parametrize(("width", "family"), [(0.5, False), (1.5, True)])
+def test_a_sliding_segment_shorter_than_the_grouping_tolerance_is_one_velocity(width: float, family: bool) -> None:
+    """The lever's sliding segment ``v_c + lam e``, ``0 <= lam <= 9 slip / 19`` (``e = n' - 10/9 v_f``, slip ``v_f .
+    v_c``) spans ``10 slip / 19`` in its widest coordinate: a family when wider than ``GROUP_FACTOR tol``, one
+    velocity (the command's own, up to the segment) when narrower (both sides of the threshold)."""
+    tol = 1e-9
+    w = width * GROUP_FACTOR * tol
+    slip = w * 19 / 10 / math.sqrt(10)  # the unit-row slip of v_f . v_c = 19 w / 10
+    m, i, vh = lever_slide(slip)
+    got = m._velocity_family(i, vh)
+    if family:
+        assert isinstance(got, _Family)
+        assert abs(float(np.max(got.hi[:3] - got.lo[:3])) - w) <= 1e-3 * w
+    else:
+        assert isinstance(got, np.ndarray) and np.abs(got - vh).max() <= w
+
+
+@pytest.mark.parametrize(("slip", "kept"), [(-1.3, True), (-2.0, False)])
+def test_a_sliding_family_slipping_back_within_tol_is_kept(slip: float, kept: bool) -> None:
+    """A command slipping back by ``|slip| tol`` (unit row): the segment's ends ``lam >= -tol`` (normal force) and
+    ``slip - 19/(9 sqrt10) lam >= -tol`` (unit-row slip) meet for ``slip >= -(1 + 19/(9 sqrt10)) tol = -1.67 tol``:
+    the one velocity is kept at ``-1.3 tol``, and at ``-2 tol`` the assignment has no solution."""
+    m, i, vh = lever_slide(slip * 1e-9)
+    got = m._velocity_family(i, vh)
+    if kept:
+        assert isinstance(got, np.ndarray) and np.abs(got - vh).max() <= 1e-8
     else:
         assert got is None
