@@ -62,6 +62,30 @@ def _cone_rows(K: int, mu: Array) -> Array:
     return C
 
 
+def _output_rows(K: int, N: Array, F: Array, nhat: Array, fhat: Array, mu: Array, Bh: Array) -> tuple[Array, int, int]:
+    """The rows ``A`` that turn an assignment's ``X = [v_o map; lam map]`` (``3 + 2K`` rows) into every output and test
+    row (``A @ X``): ``v_o`` and ``lam``, the scaled reaction ``Bh v_o`` (minus ``Bh`` later), the normal and sliding
+    speeds (as given and on unit rows), then the 7 test rows of each contact (gap >= 0, -gap >= 0, slip >= 0,
+    -slip >= 0, lam_n >= 0, mu lam_n -+ lam_t >= 0). Returns ``(A, nl, o)``: ``nl = 3 + 2K`` and ``o`` the first
+    test row."""
+    nl = 3 + 2 * K
+    A = np.zeros((3 + 2 * K + 3 + 4 * K + 7 * K, nl))
+    A[:nl, :nl] = np.eye(nl)  # v_o, lam
+    A[nl:nl + 3, :3] = Bh  # reaction B (v_o - v_c) (minus B below), scaled
+    o = nl + 3
+    A[o:o + K, :3], A[o + K:o + 2 * K, :3] = N.T, F.T  # normal and sliding speeds
+    A[o + 2 * K:o + 3 * K, :3], A[o + 3 * K:o + 4 * K, :3] = nhat.T, fhat.T  # the same, unit rows
+    o += 4 * K
+    for k in range(K):  # the 7 test rows of contact k
+        r = o + 7 * k
+        A[r, :3], A[r + 1, :3] = nhat[:, k], -nhat[:, k]
+        A[r + 2, :3], A[r + 3, :3] = fhat[:, k], -fhat[:, k]
+        A[r + 4, 3 + k] = 1.0
+        A[r + 5, 3 + k], A[r + 5, 3 + K + k] = mu[k], -1.0
+        A[r + 6, 3 + k], A[r + 6, 3 + K + k] = mu[k], 1.0
+    return A, nl, o
+
+
 @dataclass
 class _Family:
     """A velocity family of one mode assignment, in scaled units."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from synth._types import Array
 from synth.errors import InputError
-from synth.forward.assignments import _cone_rows, _Family, _same_family, _tables
+from synth.forward.assignments import _cone_rows, _Family, _output_rows, _same_family, _tables
 from synth.forward.overflow import (
     _FLOAT_MAX,
     _GUARD,
@@ -33,6 +33,9 @@ from synth.forward.row_rank import rank_from_rows
 from synth.forward.validate import _as_velocity, _check_tol
 from synth.geometry.state import ContactState
 from synth.model.damping import damping_defect
+
+#: The float64 machine epsilon (rounding of a regular assignment's solve: about ``_EPS`` times its condition).
+_EPS = float(np.finfo(float).eps)
 
 
 class ForwardModel:
@@ -97,6 +100,7 @@ class ForwardModel:
         self.nhat = nhat = N / np.linalg.norm(N, axis=0)
         self.fhat = fhat = F / np.linalg.norm(F, axis=0)
         codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam = _tables(K)
+        ones = np.ones(codes.shape, dtype=bool)
         self.codes = codes
         self._codes = [tuple(r) for r in codes.tolist()]
         nm, D = used.shape
@@ -125,11 +129,14 @@ class ForwardModel:
         Pinv = np.zeros((nm, D, D))
         ok = np.zeros(nm, dtype=bool)
         ri = np.flatnonzero(size <= 3)
+        kappa = np.zeros(nm)  # |M^-1|_1 w (or w / S_min): the condition of each regular assignment
         try:
             inv = np.linalg.inv(M[ri])
-            good = np.abs(inv).sum(axis=1).max(axis=1) * w * tol < 0.1
+            kap = np.abs(inv).sum(axis=1).max(axis=1) * w
+            good = kap * tol < 0.1
             Pinv[ri[good]] = inv[good]
             ok[ri[good]] = True
+            kappa[ri[good]] = kap[good]
         except np.linalg.LinAlgError:
             pass
         self.null: dict[int, Array] = {}
@@ -152,6 +159,8 @@ class ForwardModel:
                     vmax = np.maximum(1.0, np.abs(VEL[bad[g]]).max(axis=(1, 2)))
                     vunique[bad[g]] = vnull <= GROUP_FACTOR * tol * vmax
                     singular[bad[g]] = True
+                else:
+                    kappa[bad[g]] = w / Ss[g, D - 1]  # regular, though past the batched inverse's limit
             for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
                 if r < D:
                     self.null[i] = Vt[r:].T
@@ -179,28 +188,21 @@ class ForwardModel:
         X[:, 2, 2] += 1.0
         for i, (_, Vi) in from_rows.items():
             X[i, :3] = Vi  # the velocity map from the rows' space alone (no division by their singular values)
-        nl = 3 + 2 * K
-        A = np.zeros((3 + 2 * K + 3 + 4 * K + 7 * K, nl))
-        A[:nl, :nl] = np.eye(nl)  # v_o, lam
-        A[nl:nl + 3, :3] = Bh  # reaction B (v_o - v_c) (minus B below), scaled
-        o = nl + 3
-        A[o:o + K, :3], A[o + K:o + 2 * K, :3] = N.T, F.T  # normal and sliding speeds
-        A[o + 2 * K:o + 3 * K, :3], A[o + 3 * K:o + 4 * K, :3] = nhat.T, fhat.T  # the same, unit rows
-        o += 4 * K
-        for k in range(K):  # the 7 test rows of contact k
-            r = o + 7 * k
-            A[r, :3], A[r + 1, :3] = nhat[:, k], -nhat[:, k]
-            A[r + 2, :3], A[r + 3, :3] = fhat[:, k], -fhat[:, k]
-            A[r + 4, 3 + k] = 1.0
-            A[r + 5, 3 + k], A[r + 5, 3 + K + k] = mu[k], -1.0
-            A[r + 6, 3 + k], A[r + 6, 3 + K + k] = mu[k], 1.0
+        A, nl, o = _output_rows(K, N, F, nhat, fhat, mu, Bh)
         Big = A @ X
         Big[:, nl:nl + 3] -= Bh
         self.nphys = nl + 3 + 2 * K  # rows with a physical meaning (then unit speeds, then tests)
         self.nout = o
         tests = np.where(vfam[:, None], t_fam, np.where(singular[:, None], t_sing, t_reg))
         Big[:, o:] *= tests[:, :, None]
-        self.thr = -tol * np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
+        scale = np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
+        # A regular assignment's own equalities (touching: gap = 0, sticking: slip = 0) hold by construction; tests
+        # see the solve's rounding, ~eps kappa, above tol near the regularity limit 1 / tol; so judged at max(tol,
+        # 10 eps kappa) (tol below kappa ~ 4.5e5, where the fast path decides; docs/testing.md, D3).
+        sep, stick = codes == SEP, codes == STICK
+        eq = np.stack([~sep, ~sep, stick, stick, ~ones, ~ones, ~ones], axis=2).reshape(nm, 7 * K) & ~singular[:, None]
+        loose = np.maximum(tol, 10.0 * _EPS * kappa)[:, None]
+        self.thr = -np.where(eq, loose, tol) * scale
         self.Big = Big
         self.phys = np.concatenate([np.ones(3), np.full(2 * K + 3, beta), np.ones(2 * K)])
         # Statically indeterminate assignments (unique velocity): their force families' constraints, prepared when

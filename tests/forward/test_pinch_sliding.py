@@ -1,10 +1,9 @@
-"""A known defect, open: two sliding contacts on nearly one normal line (a pinch or a stack with a small lateral
-offset ``e``) lose their sliding solution (docs/testing.md, sixth round, D3).
+"""Two sliding contacts on nearly one normal line (a pinch or a stack with a small lateral offset ``e``): their
+sliding motion is found (docs/testing.md, sixth round, D3: it was lost, ``predict`` answered ``none``).
 
 The solution is computed here independently: both contacts touching and sliding, ``B (v_o - v_c) = G lam_n`` with
 ``G = [n'_k -+ mu_k v_f_k]`` and ``n'_k . v_o = 0``, one 5 x 5 linear system; it is a valid motion when both normal
-forces are positive and each slip has the sense assumed. ``predict`` should report it; today it answers ``none``.
-The tests are strict xfails: when the defect is fixed they fail, and the marks must go.
+forces are positive and each slip has the sense assumed, and ``predict`` must report it.
 """
 
 from __future__ import annotations
@@ -47,17 +46,19 @@ CASES = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="D3 (open): sliding solutions of contacts on nearly one normal line are lost")
 @pytest.mark.parametrize("name", list(CASES))
 def test_a_sliding_motion_of_two_contacts_on_nearly_one_line_is_found(name: str) -> None:
-    """The independently computed sliding motion is valid, and predict reports a solution at that velocity."""
+    """The independently computed sliding motion is valid, and predict (auto and reference) reports a solution at
+    that velocity, to 1e-6 of its size (the system's condition is about 1e8: so is the loss of digits)."""
     angles, arms, mus, v = CASES[name]
     st, v_c = state(angles, arms, mus), np.array(v)
     found = [slide_slide(st, v_c, (a, b)) for a in (1, -1) for b in (1, -1)]
     valid = [vel for vel, ok in found if ok]
-    assert valid, name  # the test's own premise (holds today)
-    pred = synth.predict(st, v_c)
-    assert any(np.allclose(s.v_o, valid[0], rtol=1e-6, atol=1e-9) for s in pred.solutions), pred.status
+    assert valid, name  # the test's own premise
+    for method in ("auto", "reference"):
+        pred = synth.predict(st, v_c, method=method)
+        size = float(np.abs(valid[0]).max())
+        assert any(float(np.abs(s.v_o - valid[0]).max()) <= 1e-6 * size for s in pred.solutions), pred.status
 
 
 @pytest.mark.parametrize("name", list(CASES))
