@@ -13,7 +13,7 @@ import pytest
 from synth.certify import margins as mg
 from synth.certify.scenarios import Scenario
 
-from .test_certified_scale import _any_state, _cube, _exact_margin, _holds, _Plants, _sticking
+from .test_certified_scale import _any_state, _cube, _exact_margin, _holds, _Plants, _sticking, plants  # noqa: F401
 
 Region = Callable[[float, np.ndarray], bool]
 
@@ -48,23 +48,9 @@ def test_the_position_margin_is_the_first_failure_to_1e_7_of_a_small_search_rang
     assert not (ok(r + 1e-7 * size) and ok(-r - 1e-7 * size))
 
 
-@pytest.fixture
-def plants(monkeypatch: pytest.MonkeyPatch) -> Callable[[Region], _Plants]:
-    """A stand-in forward model for ``certified_scale``: the plant at scale s and point p is guaranteed iff
-    ``region(s, p)`` (``perturb_state`` hands the scenario through)."""
-
-    def install(region: Region) -> _Plants:
-        pl = _Plants(region)
-        monkeypatch.setattr(mg, "predict", pl.predict)
-        monkeypatch.setattr(mg, "perturb_state", lambda state, sc: sc)
-        return pl
-
-    return install
-
-
 @pytest.mark.parametrize("dims", [1, 2])
 def test_the_final_check_certifies_below_every_failing_plant_it_finds_whatever_the_seed(
-        plants: Callable[[Region], _Plants], dims: int) -> None:
+        plants: Callable[[Region], _Plants], dims: int) -> None:  # noqa: F811 (the imported fixture)
     """A thin failing shell 2.7 < s < 2.74, between the rays' scan points (multiples of 0.625), is hit by a random
     plant now and then: for every seed the scale is at most SCALE_MAX and below every failing plant asked, and when
     one failed it is 0.999 times the smallest such scale (the set of that scale holds exactly)."""
