@@ -100,7 +100,6 @@ class ForwardModel:
         self.nhat = nhat = N / np.linalg.norm(N, axis=0)
         self.fhat = fhat = F / np.linalg.norm(F, axis=0)
         codes, used, colidx, size, sgn, pair, t_reg, t_sing, t_fam = _tables(K)
-        ones = np.ones(codes.shape, dtype=bool)
         self.codes = codes
         self._codes = [tuple(r) for r in codes.tolist()]
         nm, D = used.shape
@@ -144,7 +143,10 @@ class ForwardModel:
         singular = np.zeros(nm, dtype=bool)
         vunique = np.ones(nm, dtype=bool)
         bad = np.flatnonzero(~ok)
-        from_rows: dict[int, tuple[Array, Array]] = {}
+        # assignments of separating and sticking contacts are judged on their rows (row_rank), the others on M
+        by_rows = np.all((codes == SEP) | (codes == STICK), axis=1)[bad]
+        from_rows = rank_from_rows(tol, bad[by_rows], used, Rall, Wh, VEL, singular, vunique, self.null)
+        bad = bad[~by_rows]
         if bad.size:
             # one batched SVD (LAPACK's routine on each matrix in turn: the same factors as one call per matrix)
             Us, Ss, Vts = np.linalg.svd(M[bad])
@@ -164,7 +166,6 @@ class ForwardModel:
             for i, Vt, r in zip(bad.tolist(), Vts, ranks.tolist(), strict=True):
                 if r < D:
                     self.null[i] = Vt[r:].T
-            from_rows = rank_from_rows(tol, bad, codes, used, Rall, Wh, VEL, singular, vunique, self.null)
         Q = -Pinv @ (Rall[None, :, :] * used[:, :, None])
         for i, (Qi, _) in from_rows.items():
             Q[i] = Qi
@@ -196,11 +197,10 @@ class ForwardModel:
         tests = np.where(vfam[:, None], t_fam, np.where(singular[:, None], t_sing, t_reg))
         Big[:, o:] *= tests[:, :, None]
         scale = np.maximum(1.0, np.abs(Big[:, o:]).sum(axis=2))
-        # A regular assignment's own equalities (touching: gap = 0, sticking: slip = 0) hold by construction; tests
-        # see the solve's rounding, ~eps kappa, above tol near the regularity limit 1 / tol; so judged at max(tol,
-        # 10 eps kappa) (tol below kappa ~ 4.5e5, where the fast path decides; docs/testing.md, D3).
-        sep, stick = codes == SEP, codes == STICK
-        eq = np.stack([~sep, ~sep, stick, stick, ~ones, ~ones, ~ones], axis=2).reshape(nm, 7 * K) & ~singular[:, None]
+        # A regular assignment's own equalities (gap = 0, sticking slip = 0) hold by construction, so they are judged
+        # at its solve's rounding, max(tol, 10 eps kappa) (tol below kappa ~ 4.5e5; docs/testing.md, D3).
+        sep, stick, no = codes == SEP, codes == STICK, np.zeros(codes.shape, dtype=bool)
+        eq = np.stack([~sep, ~sep, stick, stick, no, no, no], axis=2).reshape(nm, 7 * K) & ~singular[:, None]
         loose = np.maximum(tol, 10.0 * _EPS * kappa)[:, None]
         self.thr = -np.where(eq, loose, tol) * scale
         self.Big = Big

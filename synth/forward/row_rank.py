@@ -11,18 +11,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from synth._types import Array
-from synth.forward.results import GROUP_FACTOR, SEP, STICK
+from synth.forward.results import GROUP_FACTOR
 
 __all__ = ["rank_from_rows"]
 
 
-def rank_from_rows(tol: float, bad: NDArray[np.intp], codes: NDArray[np.int64], used: NDArray[np.bool_], Rall: Array,
-                   Wh: Array, VEL: Array, singular: Array, vunique: Array,
-                   null: dict[int, Array]) -> dict[int, tuple[Array, Array]]:
-    """The singular assignments of separating and sticking contacts only, judged on their rows: their maps
-    ``(Q, V)`` (``z = Q vh``, ``v_o = V vh``) by assignment; their null spaces (``null``) and flags (``singular``,
-    ``vunique``) are set here, in place. ``bad``: the assignments the batched inverse did not take; ``Rall`` (2K, 3)
-    the unit constraint rows, ``Wh`` the scaled ``B^-1``, ``VEL`` each assignment's velocity columns.
+def rank_from_rows(tol: float, todo: NDArray[np.intp], used: NDArray[np.bool_], Rall: Array, Wh: Array, VEL: Array,
+                   singular: Array, vunique: Array, null: dict[int, Array]) -> dict[int, tuple[Array, Array]]:
+    """The assignments ``todo`` (of separating and sticking contacts only, not taken by the batched inverse), judged
+    on their rows: their maps ``(Q, V)`` (``z = Q vh``, ``v_o = V vh``) by assignment; for the rank-deficient ones
+    their null spaces (``null``) and flags (``singular``, ``vunique``) are set here, in place. ``Rall`` (2K, 3): the
+    unit constraint rows, ``Wh`` the scaled ``B^-1``, ``VEL`` each assignment's velocity columns.
 
     For them the used block of ``M`` is ``R_u Wh R_u^T`` (a sticking contact's force columns are its constraint
     rows), whose singular values are those of ``Wh^(1/2) R_u^T`` squared: rows ``e`` from dependent (two contact
@@ -36,8 +35,6 @@ def rank_from_rows(tol: float, bad: NDArray[np.intp], codes: NDArray[np.int64], 
     columns.
     """
     D = used.shape[1]
-    sym = np.all((codes == SEP) | (codes == STICK), axis=1)
-    todo = bad[sym[bad]]
     out: dict[int, tuple[Array, Array]] = {}
     rows_used = used[todo].sum(axis=1)
     for p in sorted(set(rows_used.tolist())):  # one batched SVD per number of used rows
@@ -58,13 +55,12 @@ def rank_from_rows(tol: float, bad: NDArray[np.intp], codes: NDArray[np.int64], 
                 Qi = np.zeros((D, 3))
                 Qi[ui] = Qu[a]
                 out[i] = (Qi, Vmap[a])
-                if r == D:
-                    singular[i], vunique[i] = False, True
-                    null.pop(i, None)
+                if r == D:  # regular
                     continue
                 nul = np.zeros((D, D - r))
                 nul[ui] = U[h[a], :, rr:]
                 null[i] = nul
+                singular[i] = True
                 vnull = float(np.abs(VEL[i] @ nul).max())
                 vunique[i] = vnull <= GROUP_FACTOR * tol * max(1.0, float(np.abs(VEL[i]).max()))
     return out
